@@ -130,6 +130,12 @@ class Scenario:
     def run(self, *, csv: Optional[PathLike] = None) -> RunResult:
         """Runs and scores the scenario (the GIL is released). ``csv``: the destination of a
         streamed trace (``[output] trace = "csv"``). Raises ``ScenarioError``."""
+    def design(self, *, verify_runs: Optional[int] = None) -> Dict[str, Any]:
+        """The controller designed from the file's ``[design]`` statement (``docs/design.md``):
+        ``controller``, ``ladrc``, ``funnel``, ``enforced_funnel``, ``keeps``, ``certificate``,
+        ``rows``, ``purchases``, ``why``, ``how``, ``warnings``, ``text``, ``scenario`` (this
+        scenario with the designed controller) and ``verification`` (``None`` with
+        ``verify_runs=0``). Raises ``ScenarioError``."""
 
 class RunResult:
     """One finished run: signals as NumPy arrays ``(samples, coordinates)``, and the scores."""

@@ -14,6 +14,7 @@
 
 mod controller;
 mod convert;
+mod design;
 mod errors;
 mod registry;
 mod scenario;

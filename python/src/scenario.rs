@@ -219,6 +219,21 @@ impl PyScenario {
         PyRunResult::new(py, run)
     }
 
+    /// The controller designed from the file's ``[design]`` statement (``docs/design.md``): a
+    /// dict with ``controller`` (the ``[controller]`` table), ``ladrc`` (the LADRC designed from
+    /// the same statement), ``funnel`` and ``enforced_funnel``, ``keeps`` (every certificate row
+    /// holds), ``certificate`` (Markdown), ``rows``, ``purchases`` (what would make the binding
+    /// row hold), ``why``, ``how``, ``warnings``, ``text``, ``scenario`` (this scenario with the
+    /// designed controller) and ``verification`` (per controller: violation rate, divergences,
+    /// median RMSE and rms Δτ per joint; ``None`` with ``verify_runs=0``; default: the
+    /// statement's ``runs``). Raises ``ScenarioError``.
+    #[pyo3(signature = (*, verify_runs = None))]
+    fn design<'py>(&self, py: Python<'py>, verify_runs: Option<usize>) -> PyResult<Bound<'py, PyDict>> {
+        let (d, doc) = crate::design::design_dict(py, &self.inner, verify_runs)?;
+        d.set_item("scenario", Self::from_table(&doc, Some(self.base_dir.clone()))?)?;
+        Ok(d)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, joints={}, coordinates={}, controller={:?}{})",

@@ -6,7 +6,8 @@
 //! refused), nothing written; 2 a bad command line; 3 `ppsmc run`: the run diverged (the plant
 //! state became non-finite or an error exceeded the divergence limit); 4 `ppsmc run`: the
 //! controller refused a step. With 3 and 4 the outputs are written and the summary says the
-//! cause and the time.
+//! cause and the time. 5 `ppsmc design`: designed, but the verification saw more than 1 % of
+//! its runs leave the funnel, or one diverge (files written).
 //!
 //! Install with `cargo install --path crates/ppsmc-cli`.
 
@@ -21,7 +22,8 @@ use std::process::ExitCode;
 const EXIT_HELP: &str = "Exit status: 0 success; 1 an error (bad file, field or value, output folder refused, \
                          I/O error, merge refused), nothing written; 2 a bad command line; 3 `run`: the run \
                          diverged; 4 `run`: the controller refused a step (3 and 4: outputs written, the cause \
-                         and time in the summary).";
+                         and time in the summary); 5 `design`: designed, but its verification saw the funnel \
+                         left in more than 1 % of the runs or a divergence (files written).";
 
 #[derive(Parser)]
 #[command(
@@ -70,6 +72,28 @@ enum Command {
         /// The bound |Φ − Φ̂| the funnel laws are evaluated with (rad/s²).
         #[arg(long, default_value_t = 20.0, requires = "feasibility")]
         observer_error: f64,
+    },
+    /// Designs the controller of a scenario file from what its [design] section states about the
+    /// robot (docs/design.md): every gain from the robot's bounds, the certificate (which rows of
+    /// the feasibility report hold, which binds), what would buy a guarantee, and a verifying
+    /// Monte Carlo over the stated family and faults next to the LADRC designed from the same
+    /// statement.
+    #[command(after_help = "Example:\n  ppsmc design scenarios/paper_printed.toml --out target/design/paper\n  \
+                            ppsmc run target/design/paper/designed.toml\n\n\
+                            Writes OUT/designed.toml (the file with the designed [controller]), OUT/verify.toml \
+                            (the verification sweep), OUT/design.md (statement, bounds, choices, certificate, \
+                            verification). Exit status: 0 designed and verified (violation rate <= 1 %, no \
+                            divergence); 1 an error, nothing written; 5 designed, but the verification saw more than \
+                            1 % of the runs leave the funnel, or one diverge (files written).")]
+    Design {
+        /// The scenario file (TOML), with an optional [design] section.
+        file: PathBuf,
+        /// Output directory (default: target/design/<name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Overrides design.runs (0: no verification).
+        #[arg(long)]
+        runs: Option<usize>,
     },
     /// Runs the sweep of a file with a [sweep] table (or one shard of it).
     #[command(
@@ -167,6 +191,37 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((k, n))
 }
 
+/// Status 5: `ppsmc design`'s verification saw the funnel left (more than 1 % of runs) or a divergence.
+const EXIT_UNVERIFIED: u8 = 5;
+
+fn design(file: &Path, out: Option<PathBuf>, runs: Option<usize>) -> Result<u8, String> {
+    let s = Scenario::load(file).map_err(|e| e.to_string())?;
+    let d = ppsmc_sim::design::design(&s, &Default::default()).map_err(|e| e.to_string())?;
+    let out = out.unwrap_or_else(|| PathBuf::from("target/design").join(sanitize(s.name())));
+    let designed = d.scenario_toml().map_err(|e| e.to_string())?;
+    let sweep = d.sweep_toml().map_err(|e| e.to_string())?;
+    let mut text = format!("# Design of `{}` ({})\n\n{d}", s.name(), file.display());
+    println!("{d}");
+    let mut code = 0;
+    if runs != Some(0) {
+        let v = d.verify(runs).map_err(|e| e.to_string())?;
+        let section = format!("\n## Verification ({} runs per controller, seeded)\n\n{v}", v.runs);
+        println!("{section}");
+        text.push_str(&section);
+        let c = &v.controllers[0];
+        if c.violation_rate > 0.01 || c.diverged > 0 || c.refused > 0 || c.panicked > 0 {
+            code = EXIT_UNVERIFIED;
+        }
+    }
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    for (name, body) in [("designed.toml", designed), ("verify.toml", sweep), ("design.md", text)] {
+        let p = out.join(name);
+        std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    println!("written: {}/designed.toml, verify.toml, design.md", out.display());
+    Ok(code)
+}
+
 /// Status 3: `ppsmc run`'s run diverged.
 const EXIT_DIVERGED: u8 = 3;
 /// Status 4: `ppsmc run`'s controller refused a step.
@@ -199,9 +254,19 @@ fn dispatch(c: Command) -> Result<u8, String> {
             }
             let s = Scenario::load(&file).map_err(|e| e.to_string())?;
             if feasibility {
-                let r = ppsmc_sim::scenario::feasibility_report(&s, velocity_max, observer_error)
-                    .map_err(|e| e.to_string())?;
-                println!("{r}");
+                if s.two_link_arm().is_some() {
+                    let r = ppsmc_sim::scenario::feasibility_report(&s, velocity_max, observer_error)
+                        .map_err(|e| e.to_string())?;
+                    println!("{r}");
+                } else {
+                    // Any other plant: the bounds over its [design] statement, the designed law's rows.
+                    let d = ppsmc_sim::design::design(&s, &ppsmc_sim::design::DesignOptions { search: false })
+                        .map_err(|e| e.to_string())?;
+                    for l in &d.how {
+                        println!("- {l}");
+                    }
+                    println!("\n{}", d.certificate);
+                }
             }
             let text = ppsmc_sim::files::read_text(&file).map_err(|e| e.to_string())?;
             let sweep =
@@ -224,6 +289,7 @@ fn dispatch(c: Command) -> Result<u8, String> {
             );
             Ok(0)
         }
+        Command::Design { file, out, runs } => design(&file, out, runs),
         Command::Sweep { file, out, force, shard, runs, seed } => {
             let mut w = Sweep::load(&file).map_err(|e| e.to_string())?;
             if runs.is_some() || seed.is_some() {

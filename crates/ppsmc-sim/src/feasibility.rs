@@ -66,6 +66,16 @@ pub enum InertiaUncertainty<'a, const N: usize> {
     Known(&'a dyn InertiaModel<f64, N>),
 }
 
+/// Bounds of the true inertia computed elsewhere (e.g. by `ppsmc_dynamics::bounds::chain_bounds`
+/// over a model family): when given, they replace the grid's `max|M_ij|` and `max|(M⁻¹)_ij|`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InertiaBounds<const N: usize> {
+    /// `max |M_ij|` over the configurations and the family.
+    pub max_abs: Matrix<f64, N>,
+    /// `max |(M⁻¹)_ij|` over the configurations and the family.
+    pub inverse_max_abs: Matrix<f64, N>,
+}
+
 /// The configurations the inertia is evaluated at.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConfigGrid<const N: usize>(pub Vec<[f64; N]>);
@@ -168,6 +178,8 @@ pub struct FeasibilityInputs<'a, const N: usize> {
     pub model: &'a dyn InertiaModel<f64, N>,
     /// What is known of the true `M(q)`.
     pub inertia: InertiaUncertainty<'a, N>,
+    /// Entrywise bounds of `M` and `M⁻¹` over a family (`None`: from `inertia` on the grid).
+    pub inertia_bounds: Option<InertiaBounds<N>>,
     /// Where `M0` and `M` are evaluated.
     pub grid: ConfigGrid<N>,
     /// Period and torque limit.
@@ -213,6 +225,7 @@ impl<'a, const N: usize> FeasibilityInputs<'a, N> {
         Self {
             model,
             inertia: InertiaUncertainty::None,
+            inertia_bounds: None,
             grid,
             drive,
             funnel,
@@ -554,6 +567,16 @@ pub fn report<const N: usize>(inp: &FeasibilityInputs<'_, N>) -> FeasibilityRepo
     if !matches!(inp.inertia, InertiaUncertainty::Known(_)) {
         high_gain = f64::NAN;
     }
+    if let Some(b) = &inp.inertia_bounds {
+        true_abs = b.max_abs;
+        for i in 0..N {
+            let minv = &b.inverse_max_abs[i];
+            accel_max[i] = (0..N).map(|j| minv[j] * (tau_max[j] + load[j])).sum();
+            coulomb_jump[i] =
+                (0..N).map(|j| 2.0 * l.friction[j].stiction.max(l.friction[j].coulomb) * minv[j]).fold(0.0, f64::max);
+            disturbance_jump[i] = (0..N).map(|j| minv[j] * l.disturbance_step[j]).sum();
+        }
+    }
 
     let mut rows = Vec::new();
     let mut push =
@@ -680,7 +703,10 @@ pub fn report<const N: usize>(inp: &FeasibilityInputs<'_, N>) -> FeasibilityRepo
     // --- F3 ---
     let room: [f64; N] = core::array::from_fn(|i| (1.0 - inp.fill) * psi_inf[i]);
     for i in 0..N {
-        let a_e = accel_max[i] + inp.reference.acceleration[i];
+        // A law that clamps its commanded acceleration moves the error at most by that clamp
+        // plus what its estimate of Φ misses (`observer.error`), if that is below a_max.
+        let clamp = inp.laws.funnel.map_or(f64::INFINITY, |p| p.accel_limit[i] + inp.observer.error[i]);
+        let a_e = accel_max[i].min(clamp) + inp.reference.acceleration[i];
         let lhs = ts * inp.error_rate_at_sample[i] + 0.5 * a_e * ts * ts;
         push(
             "F3",

@@ -38,6 +38,8 @@
 //! (rayon sweeps with a progress bar), `urdf` (serial chains from URDF files).
 
 pub mod csv;
+#[cfg(feature = "parallel")]
+pub mod design;
 pub mod faults;
 pub mod feasibility;
 #[cfg(feature = "plot")]

@@ -170,6 +170,15 @@ pub enum Divergence {
     },
     /// The controller refused a step.
     Refused(ControlError),
+    /// A joint left the plant's position limits ([`Plant::position_limits`]).
+    OutsideLimits {
+        /// 0-based joint index.
+        joint: usize,
+        /// Its position (rad or m).
+        q: f64,
+        /// The limit it crossed.
+        limit: f64,
+    },
 }
 
 impl fmt::Display for Divergence {
@@ -180,6 +189,9 @@ impl fmt::Display for Divergence {
                 write!(f, "the tracking error {error} of joint {} exceeded the divergence limit", joint + 1)
             }
             Divergence::Refused(e) => write!(f, "the controller refused a step: {e}"),
+            Divergence::OutsideLimits { joint, q, limit } => {
+                write!(f, "joint {} left its position limits: q = {q} beyond {limit}", joint + 1)
+            }
         }
     }
 }
@@ -304,6 +316,7 @@ where
     let mut x: P::State = x0.into();
     let mut held = [0.0; N];
     let mut started = false;
+    let limits = plant.position_limits();
     for k in sched.first..=sched.last {
         let t = k as f64 * ts;
         plant.normalize(&mut x);
@@ -315,6 +328,13 @@ where
         if let Some(joint) = (0..N).find(|&i| !((y_true.q[i] - r.q[i]).abs() <= cfg.divergence_error)) {
             let cause = Divergence::ErrorLimit { joint, error: y_true.q[joint] - r.q[joint] };
             return Ok(Outcome::Diverged { t, cause });
+        }
+        if let Some(lim) = &limits {
+            if let Some(joint) = (0..N).find(|&i| !(y_true.q[i] >= lim[i].0 && y_true.q[i] <= lim[i].1)) {
+                let q = y_true.q[joint];
+                let limit = if q < lim[joint].0 { lim[joint].0 } else { lim[joint].1 };
+                return Ok(Outcome::Diverged { t, cause: Divergence::OutsideLimits { joint, q, limit } });
+            }
         }
         // Jitter hook: hold the previous torque for `j` substeps, then sample (0 unless the IO says so).
         let j = if k < sched.last { io.sample_delay(k, m).min(m - 1) } else { 0 };

@@ -39,6 +39,7 @@ mod terms;
 mod urdf_limits;
 
 #[cfg(feature = "urdf")]
+pub use halton::point as halton_point;
 pub use urdf_limits::{UrdfLimits, urdf_limits};
 
 use crate::serial_chain::{JointKind, SerialChain};

@@ -92,6 +92,12 @@ pub trait Plant<const N: usize> {
     /// Restores, once per control sample, invariants of the state that integration keeps only
     /// approximately (e.g. integrated `sin q`, `cos q` back onto those of `q`). Default: none.
     fn normalize(&self, _x: &mut Self::State) {}
+
+    /// The joint position limits `(lower, upper)` a run must stay within (the simulator ends a
+    /// run that leaves them with [`crate::Divergence::OutsideLimits`]). Default: none.
+    fn position_limits(&self) -> Option<[(f64, f64); N]> {
+        None
+    }
 }
 
 impl<const N: usize, P: Plant<N> + ?Sized> Plant<N> for &P {
@@ -110,6 +116,9 @@ impl<const N: usize, P: Plant<N> + ?Sized> Plant<N> for &P {
     }
     fn normalize(&self, x: &mut Self::State) {
         (**self).normalize(x)
+    }
+    fn position_limits(&self) -> Option<[(f64, f64); N]> {
+        (**self).position_limits()
     }
 }
 

@@ -19,12 +19,21 @@ pub struct SerialChainArm<const N: usize, D> {
     friction: Option<[StribeckFriction; N]>,
     // From this time on the true model is the second one (payload changed).
     change: Option<(f64, SerialChain<f64, N>)>,
+    // The joint position limits a run must stay within.
+    limits: Option<[(f64, f64); N]>,
 }
 
 impl<const N: usize, D: Disturbance<N>> SerialChainArm<N, D> {
     /// The plant `truth` (with its friction, armature and payload) under the disturbance `disturbance`.
     pub fn new(truth: SerialChain<f64, N>, disturbance: D) -> Self {
-        Self { truth, disturbance, friction: None, change: None }
+        Self { truth, disturbance, friction: None, change: None, limits: None }
+    }
+
+    /// Ends a run that leaves the chain's joint position limits (a continuous joint's infinite
+    /// limits never end it): [`crate::Divergence::OutsideLimits`].
+    pub fn with_position_limits(mut self) -> Self {
+        self.limits = Some(core::array::from_fn(|i| (self.truth.joints()[i].lower, self.truth.joints()[i].upper)));
+        self
     }
 
     /// Adds Stribeck friction (eq 50) per joint, opposing motion, on top of the chain's own
@@ -93,6 +102,10 @@ impl<const N: usize, D: Disturbance<N>> Plant<N> for SerialChainArm<N, D> {
 
     fn measure(&self, x: &Self::State) -> JointState<f64, N> {
         *x
+    }
+
+    fn position_limits(&self) -> Option<[(f64, f64); N]> {
+        self.limits
     }
 }
 

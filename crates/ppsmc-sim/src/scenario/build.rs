@@ -58,6 +58,8 @@ pub struct UrdfPlant<const N: usize> {
     pub joint_names: [String; N],
     /// The URDF `<limit effort>` per joint (0 where the file has none).
     pub efforts: [f64; N],
+    /// The URDF `<limit velocity>` per joint (0 where the file has none).
+    pub velocities: [f64; N],
 }
 
 /// A rigid plant (or the load of dual-motor joints).
@@ -322,7 +324,12 @@ fn urdf_options(t: &Table, path: &str) -> Result<(String, String, Branches, f64)
 }
 
 #[cfg(feature = "urdf")]
-fn chain_opts<'a>(base: &'a str, tip: &'a str, br: Branches, sm: f64) -> ppsmc_dynamics::urdf::ChainOptions<'a> {
+pub(crate) fn chain_opts<'a>(
+    base: &'a str,
+    tip: &'a str,
+    br: Branches,
+    sm: f64,
+) -> ppsmc_dynamics::urdf::ChainOptions<'a> {
     use ppsmc_dynamics::urdf::{BranchPolicy, ChainOptions};
     let mut o = ChainOptions::new(base, tip).branches(match br {
         Branches::Reject => BranchPolicy::Reject,
@@ -360,7 +367,10 @@ fn load_urdf<const N: usize>(t: &Table, ctx: &Context, path: &str) -> Result<Urd
     let efforts = core::array::from_fn(|i| {
         robot.joints.iter().find(|j| j.name == chain.joint_names[i]).map(|j| j.limit.effort).unwrap_or(0.0)
     });
-    let plant = UrdfPlant { spec, path: file, chain: chain.model, joint_names: chain.joint_names, efforts };
+    let velocities = core::array::from_fn(|i| {
+        robot.joints.iter().find(|j| j.name == chain.joint_names[i]).map(|j| j.limit.velocity).unwrap_or(0.0)
+    });
+    let plant = UrdfPlant { spec, path: file, chain: chain.model, joint_names: chain.joint_names, efforts, velocities };
     // The true chain must build (armature, payload, friction, gravity).
     truth_chain(&plant, path)?;
     Ok(plant)
@@ -384,6 +394,11 @@ pub(crate) fn truth_chain<const N: usize>(
 ) -> Result<ppsmc_dynamics::SerialChain<f64, N>, ScenarioError> {
     let s = &u.spec;
     let mut c = if s.joint_friction { u.chain } else { u.chain.without_joint_terms() };
+    if s.mass_scale != 1.0 || s.inertia_scale != 1.0 {
+        c = c
+            .scaled([s.mass_scale; N], [s.inertia_scale; N])
+            .map_err(|e| param(&join(path, "mass_scale"), e.renamed("")))?;
+    }
     if let Some(a) = s.armature {
         c = c.with_armature(a).map_err(|e| param(&join(path, "armature"), e.renamed("")))?;
     }
@@ -462,7 +477,7 @@ pub(crate) fn two_link_params(s: &TwoLinkArmSpec) -> crate::plant::two_link_arm:
 #[serde(transparent, bound = "")]
 struct Arr<const N: usize>(#[serde(with = "ppsmc::serde_arrays")] [f64; N]);
 
-const TOP: [&str; 13] = [
+const TOP: [&str; 14] = [
     "name",
     "description",
     "torque_limit",
@@ -476,6 +491,7 @@ const TOP: [&str; 13] = [
     "controller",
     "score",
     "output",
+    "design",
 ];
 
 pub(crate) fn check_top(doc: &Table) -> Result<(), ScenarioError> {
@@ -1277,4 +1293,19 @@ pub(crate) fn paper_config<const N: usize>(spec: &Spec<N>) -> Result<ppsmc::Pape
     let reaching: FastTsmParams<f64> = de_at(Value::Table(without(r, &["kind"])), "controller.reaching")?;
     let robust = robust(t.get("robust"), "controller.robust")?;
     Ok(ppsmc::PaperConfig { observer, ppf, surface, reaching, robust, drive: spec.drive() })
+}
+
+/// A boxed `M0(q)`.
+#[cfg(feature = "parallel")]
+pub(crate) type BoxedInertia<const N: usize> =
+    crate::feasibility::InertiaFn<Box<dyn Fn(&[f64; N]) -> ppsmc::linalg::Matrix<f64, N>>>;
+
+/// The inertia `M0(q)` of a `[controller.model]` table: what a design's controller is built on.
+#[cfg(feature = "parallel")]
+pub(crate) fn nominal_inertia<const N: usize>(spec: &Spec<N>, model: &Table) -> Result<BoxedInertia<N>, ScenarioError>
+where
+    Count<N>: Counted<N>,
+{
+    let m = model_of(Some(model), "controller.model", &Ctl { spec, side: None })?;
+    Ok(crate::feasibility::InertiaFn(Box::new(move |q: &[f64; N]| ppsmc::InertiaModel::<f64, N>::inertia(&m, q))))
 }

@@ -913,11 +913,22 @@ fn urdf_plant_fields() -> Vec<FieldDoc> {
         f("branches", "\"reject\"", "moving joints off the chain: `\"reject\"` or `\"lock_at_zero\"`"),
         f("coulomb_smoothing", "0.01", "smoothing velocity of the URDF's Coulomb friction (rad/s, > 0)"),
         f("joint_friction", "true", "keep the URDF's `<dynamics>` friction"),
+        f(
+            "mass_scale",
+            "1.0",
+            "factor on every link's mass, centre of mass kept (> 0; the design's verification draws it)",
+        ),
+        f("inertia_scale", "1.0", "factor on every link's rotational inertia about its centre of mass (> 0)"),
         f("armature", "none", "rotor inertia per joint (kg·m², ≥ 0)"),
         f("friction", "none", "Stribeck friction per joint on top of the URDF's"),
         f("gravity", "[0.0, 0.0, -9.81]", "gravity vector (m/s²)"),
         f("payload", "none", "`{ mass, com, inertia }` at the tip from the start (kg, m, kg·m²)"),
         f("payload_change", "none", "`{ time, mass, com, inertia }`: a pick-up (or, without mass, a drop) at a time"),
+        f(
+            "check_limits",
+            "true",
+            "refuse a reference outside the URDF's joint position and velocity limits, and end a run that leaves the position limits (false: neither)",
+        ),
     ]
 }
 

@@ -745,6 +745,9 @@ pub(crate) fn chain_plant<const N: usize>(
     use crate::plant::serial_chain_arm::SerialChainArm;
     let truth = build::truth_chain(u, path)?;
     let mut p = SerialChainArm::new(truth, disturbance(spec));
+    if u.spec.check_limits {
+        p = p.with_position_limits();
+    }
     if let Some(f) = build::urdf_friction(&u.spec.friction, path)? {
         p = p.with_friction(f).map_err(|e| build::param(path, e))?;
     }
@@ -799,6 +802,9 @@ where
         #[cfg(feature = "urdf")]
         Rigid::Urdf(u) => {
             chain_plant(spec, u, "plant")?;
+            if u.spec.check_limits {
+                reference_within_limits(spec, u)?;
+            }
         }
         _ => return Err(ScenarioError::invalid("plant.kind", "not a rigid plant")),
     }
@@ -808,6 +814,49 @@ where
     let r0 = JointSignals(spec.reference.clone()).sample(t0);
     c.start(t0, &r0, &spec.initial).map_err(|e| start_err(e, N))?;
     check_budget(spec, N, signals, spec.output.phi)
+}
+
+/// A URDF speed limit above this (rad/s) is a placeholder and not checked.
+const PLACEHOLDER_SPEED: f64 = 100.0;
+
+/// The reference, sampled at `Ts`, inside the URDF's finite joint position limits and its speed
+/// limits (a placeholder speed of 0 or above 100 rad/s is not checked); the error names the
+/// joint, the time and the limit, and the opt-out `plant.check_limits = false`.
+#[cfg(feature = "urdf")]
+fn reference_within_limits<const N: usize>(
+    spec: &Spec<N>,
+    u: &super::build::UrdfPlant<N>,
+) -> Result<(), ScenarioError> {
+    let ts = spec.sim.ts;
+    let n = (spec.sim.duration / ts).round().max(1.0) as usize;
+    let joints = u.chain.joints();
+    for (i, sig) in spec.reference.iter().enumerate() {
+        let (lo, hi, v) = (joints[i].lower, joints[i].upper, u.velocities[i]);
+        for k in 0..=n {
+            let t = k as f64 * ts;
+            let (q, dq, _) = sig.eval(t);
+            let name = &u.joint_names[i];
+            let what = if lo.is_finite() && q < lo {
+                Some(format!("q_d = {q:.4} rad below the URDF's lower limit {lo:.4} rad"))
+            } else if hi.is_finite() && q > hi {
+                Some(format!("q_d = {q:.4} rad above the URDF's upper limit {hi:.4} rad"))
+            } else if v > 0.0 && v <= PLACEHOLDER_SPEED && dq.abs() > v {
+                Some(format!("|q̇_d| = {:.4} rad/s above the URDF's velocity limit {v:.4} rad/s", dq.abs()))
+            } else {
+                None
+            };
+            if let Some(w) = what {
+                return Err(ScenarioError::invalid(
+                    format!("reference[{i}]"),
+                    format!(
+                        "joint `{name}` at t = {t:.4} s: {w} (the robot cannot follow it; \
+                         plant.check_limits = false runs it anyway)"
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn start_err(e: ControlError, n: usize) -> ScenarioError {

@@ -216,6 +216,12 @@ pub struct UrdfPlantSpec<const N: usize> {
     /// Keep the URDF's `<dynamics>` friction (default true).
     #[serde(default = "yes")]
     pub joint_friction: bool,
+    /// Factor on every link's mass (the centre of mass kept; default 1).
+    #[serde(default = "one")]
+    pub mass_scale: f64,
+    /// Factor on every link's rotational inertia about its centre of mass (default 1).
+    #[serde(default = "one")]
+    pub inertia_scale: f64,
     /// Rotor inertia per joint (kg·m²), added to the chain.
     #[serde(default, with = "opt_array")]
     pub armature: Option<[f64; N]>,
@@ -231,6 +237,14 @@ pub struct UrdfPlantSpec<const N: usize> {
     /// A payload change at a time.
     #[serde(default)]
     pub payload_change: Option<PayloadChange>,
+    /// Refuse a reference outside the URDF's joint position and velocity limits, and end a run
+    /// that leaves the position limits (default true).
+    #[serde(default = "yes")]
+    pub check_limits: bool,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 fn smoothing() -> f64 {

@@ -1,5 +1,6 @@
 //! Scenario files and Monte Carlo sweeps.
 
+mod design;
 mod erased;
 mod kinds;
 mod scenario_files;

@@ -1,0 +1,362 @@
+//! The robot a design is for, as the feasibility report needs it: the bounds of its dynamics
+//! over the stated family and operating box, its reference and initial state
+//! (`docs/design.md` §2). One constructor per plant kind; everything after is common.
+
+use super::statement::{FileDefaults, Statement};
+use crate::feasibility::{
+    AlongReference, ConfigGrid, FeasibilityInputs, InertiaBounds, InertiaFn, InertiaUncertainty, LoadBounds,
+    ObserverBounds, ReferenceBounds, TwoLinkBounds,
+};
+use crate::plant::friction::StribeckFriction;
+use crate::scenario::{Scenario, ScenarioError, Spec};
+use crate::signal::Signal;
+use ppsmc::linalg::Matrix;
+use ppsmc::{Drive, PpfParams};
+
+/// A URDF speed limit above this (rad/s) is taken for a placeholder.
+pub const PLACEHOLDER_SPEED: f64 = 100.0;
+/// A URDF effort at or above this (N·m) is taken for a placeholder.
+pub const PLACEHOLDER_EFFORT: f64 = 1000.0;
+
+/// A boxed inertia function.
+pub(crate) type InertiaBox<const N: usize> = InertiaFn<Box<dyn Fn(&[f64; N]) -> Matrix<f64, N>>>;
+
+/// Everything about the robot the report and the design rule read, owned.
+pub(crate) struct Case<const N: usize> {
+    /// The statement, resolved.
+    pub statement: Statement<N>,
+    /// The controller's nominal `M0(q)`.
+    pub nominal: InertiaBox<N>,
+    /// The `[controller.model]` table it comes from: the family's nominal member (the file's
+    /// plant, with its rotor inertia).
+    pub model: toml::Table,
+    /// The true `M(q)` at the family's heaviest member, when known pointwise (two-link arm).
+    pub truth: Option<InertiaBox<N>>,
+    /// Entrywise bounds of `M`, `M⁻¹` over the family (URDF chains).
+    pub inertia_bounds: Option<InertiaBounds<N>>,
+    pub grid: ConfigGrid<N>,
+    pub reference: ReferenceBounds<N>,
+    pub loads: LoadBounds<N>,
+    pub along: Option<AlongReference<N>>,
+    pub initial_error: [f64; N],
+    pub initial_error_rate: [f64; N],
+    /// How each bound was obtained, one line each (printed with the certificate).
+    pub how: Vec<String>,
+    /// Where the reference leaves the operating box: `(joint, time, what)`.
+    pub outside: Vec<(usize, f64, String)>,
+    /// Warnings about the file (placeholder efforts, missing rotor inertia).
+    pub warnings: Vec<String>,
+}
+
+impl<const N: usize> Case<N> {
+    /// The report's inputs at `drive` and `funnel`, with an observer.
+    pub fn inputs(
+        &self,
+        drive: Drive<f64, N>,
+        funnel: PpfParams<f64, N>,
+        observer: ObserverBounds<N>,
+    ) -> FeasibilityInputs<'_, N> {
+        let mut inp = FeasibilityInputs::new(&self.nominal, self.grid.clone(), drive, funnel);
+        if let Some(t) = &self.truth {
+            inp.inertia = InertiaUncertainty::Known(t);
+        }
+        inp.inertia_bounds = self.inertia_bounds;
+        inp.reference = self.reference;
+        inp.loads = self.loads;
+        inp.along_reference = self.along;
+        inp.initial_error = self.initial_error;
+        inp.initial_error_rate = self.initial_error_rate;
+        inp.observer = observer;
+        inp.encoder_resolution = self.statement.sensors.resolution;
+        inp.position_noise = self.statement.sensors.noise;
+        inp.delay = self.statement.sensors.delay;
+        inp
+    }
+}
+
+/// The reference's bounds, where it leaves the box, `e(0)` and `ė(0)`.
+type ReferenceOf<const N: usize> = (ReferenceBounds<N>, Vec<(usize, f64, String)>, [f64; N], [f64; N]);
+
+/// The reference's bounds over the run and where it leaves the box (sampled at `Ts`).
+fn reference_of<const N: usize>(spec: &Spec<N>, st: &Statement<N>) -> ReferenceOf<N> {
+    let ts = spec.sim.ts;
+    let n = (spec.sim.duration / ts).round().max(1.0) as usize;
+    let mut b = ReferenceBounds { velocity: [0.0; N], acceleration: [0.0; N], jerk: [0.0; N] };
+    let mut outside = Vec::new();
+    for (i, sig) in spec.reference.iter().enumerate() {
+        let mut prev_a = None;
+        let mut reported = [false; 3];
+        for k in 0..=n {
+            let t = k as f64 * ts;
+            let (q, dq, ddq) = sig.eval(t);
+            b.velocity[i] = b.velocity[i].max(dq.abs());
+            b.acceleration[i] = b.acceleration[i].max(ddq.abs());
+            if let Some(a) = prev_a {
+                let j: f64 = (ddq - a) / ts;
+                // A step of the reference's acceleration is not a jerk the funnel has to follow.
+                if j.abs() < 1e6 {
+                    b.jerk[i] = b.jerk[i].max(j.abs());
+                }
+            }
+            prev_a = Some(ddq);
+            let checks = [
+                (q < st.lower[i], format!("q_d = {q:.4} rad below the lower limit {:.4} rad", st.lower[i])),
+                (q > st.upper[i], format!("q_d = {q:.4} rad above the upper limit {:.4} rad", st.upper[i])),
+                (
+                    dq.abs() > st.velocity[i],
+                    format!("|q̇_d| = {:.4} rad/s above the speed limit {:.4} rad/s", dq.abs(), st.velocity[i]),
+                ),
+            ];
+            for (c, (bad, what)) in checks.into_iter().enumerate() {
+                if bad && !reported[c] {
+                    reported[c] = true;
+                    outside.push((i, t, what));
+                }
+            }
+        }
+    }
+    let r0: [(f64, f64, f64); N] = core::array::from_fn(|i| spec.reference[i].eval(0.0));
+    let e0 = core::array::from_fn(|i| spec.initial.q[i] - r0[i].0);
+    let de0 = core::array::from_fn(|i| spec.initial.dq[i] - r0[i].1);
+    (b, outside, e0, de0)
+}
+
+/// `max_t |d_i(t)|` of the file's disturbance (times its scale).
+fn disturbance_max<const N: usize>(spec: &Spec<N>) -> [f64; N] {
+    let ts = spec.sim.ts;
+    let n = (spec.sim.duration / ts).round().max(1.0) as usize;
+    core::array::from_fn(|i| {
+        let s: &Signal = &spec.disturbance[i];
+        (0..=n).map(|k| s.eval(k as f64 * ts).0.abs()).fold(0.0, f64::max) * spec.disturbance_scale[i].abs()
+    })
+}
+
+fn friction<const N: usize>(st: &Statement<N>) -> [StribeckFriction; N] {
+    core::array::from_fn(|i| StribeckFriction {
+        coulomb: st.coulomb[i],
+        stiction: st.coulomb[i],
+        viscous: st.viscous[i],
+        ..StribeckFriction::none()
+    })
+}
+
+/// The paper's two-link arm: the closed-form dynamics at the family's heaviest member (inertia
+/// scale and payload at the top), on a 721-point grid of `q₂` (`q₁` does not enter `M`).
+pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, ScenarioError> {
+    use crate::scenario::{PlantN, Rigid};
+    let PlantN::Rigid(Rigid::TwoLinkArm(arm)) = &spec.plant else {
+        return Err(ScenarioError::invalid("plant.kind", "internal: not the two-link arm"));
+    };
+    let pi = core::f64::consts::PI;
+    let file = FileDefaults {
+        coulomb: arm.friction.map(|f| f.coulomb.max(f.stiction)),
+        viscous: arm.friction.map(|f| f.viscous),
+        disturbance: disturbance_max(spec),
+        lower: [-pi; 2],
+        upper: [pi; 2],
+        velocity: [4.0; 2],
+        payload_mass_max: 1.0,
+    };
+    let st = Statement::resolve(s.document(), spec, &file)?;
+    if st.stated.iter().any(|k| k == "mass_scale" || k == "payload_com" || k == "armature_scale") {
+        return Err(ScenarioError::invalid(
+            "design",
+            "the two-link arm's family is `inertia_scale` (its 1 + inertia_error), `payload_mass` (on link 2), \
+             friction and disturbance: `mass_scale`, `payload_com` and `armature_scale` apply to URDF chains",
+        ));
+    }
+    // The heaviest member: inertia at the top of its scale, the heaviest payload.
+    let ie = (1.0 + arm.inertia_error) * st.inertia_scale[1] - 1.0;
+    let heavy = s
+        .with("plant.inertia_error", ie)?
+        .replacing("plant.payload", toml::Value::Table(payload_table(st.payload_mass[1])))?;
+    let plant = heavy.two_link_arm().ok_or_else(|| ScenarioError::invalid("plant", "internal: two-link arm"))?;
+    let (reference, outside, e0, de0) = reference_of(spec, &st);
+    let b = TwoLinkBounds::of(
+        &plant,
+        &crate::signal::JointSignals(spec.reference.clone()),
+        (spec.initial.q, spec.initial.dq),
+        spec.sim.duration,
+        spec.sim.ts,
+        st.velocity[0].max(st.velocity[1]),
+    );
+    let mut loads = b.loads;
+    loads.velocity_max = st.velocity;
+    loads.friction = friction(&st);
+    loads.disturbance = st.disturbance;
+    loads.disturbance_step = st.disturbance;
+    let model = model_table(None);
+    let nominal = crate::scenario::build::nominal_inertia::<2>(spec, &model)?;
+    let truth: InertiaBox<2> = InertiaFn(Box::new(move |q: &[f64; 2]| plant.true_inertia(q)));
+    Ok(Case {
+        statement: st,
+        nominal,
+        model,
+        truth: Some(truth),
+        inertia_bounds: None,
+        grid: ConfigGrid::tensor([(0.0, 0.0), (-pi, pi)], [1, 721]),
+        reference,
+        loads,
+        along: Some(b.along_reference),
+        initial_error: e0,
+        initial_error_rate: de0,
+        how: vec![
+            "M, M⁻¹: closed form (eq 48) of the heaviest member on 721 points of q₂ ∈ [−π, π] (q₁ does not enter M)"
+                .into(),
+            "gravity, Coriolis: closed form at the heaviest member, |q̇| ≤ the speed limit".into(),
+            "friction, disturbance: the statement's bounds".into(),
+        ],
+        outside,
+        warnings: Vec::new(),
+    })
+}
+
+/// `[controller.model]`: the plant's own model, with the rotor inertia the plant states.
+fn model_table(armature: Option<Vec<f64>>) -> toml::Table {
+    let mut t = toml::Table::new();
+    t.insert("kind".into(), "plant".into());
+    if let Some(a) = armature {
+        t.insert("armature".into(), toml::Value::Array(a.into_iter().map(toml::Value::Float).collect()));
+    }
+    t
+}
+
+fn payload_table(mass: f64) -> toml::Table {
+    let mut t = toml::Table::new();
+    t.insert("link".into(), toml::Value::Integer(2));
+    t.insert("mass".into(), toml::Value::Float(mass));
+    t
+}
+
+/// A serial chain from URDF: `ppsmc_dynamics::bounds::chain_bounds` over the stated family
+/// and the operating box (`docs/chain_bounds.md`), the report's grid on Halton points.
+#[cfg(feature = "urdf")]
+pub(crate) fn chain<const N: usize>(s: &Scenario, spec: &Spec<N>) -> Result<Case<N>, ScenarioError>
+where
+    crate::scenario::Count<N>: crate::scenario::Counted<N>,
+{
+    use crate::scenario::{PlantN, Rigid};
+    use ppsmc_dynamics::bounds::{BoundsOptions, Family, OperatingBox, chain_bounds, halton_point, urdf_limits};
+    let PlantN::Rigid(Rigid::Urdf(u)) = &spec.plant else {
+        return Err(ScenarioError::invalid("plant.kind", "internal: not a URDF chain"));
+    };
+    let pe = |field: &str, e: ppsmc::ParamError| ScenarioError::invalid(field, e.to_string());
+    let truth = crate::scenario::build::truth_chain(u, "plant")?;
+    let text = std::fs::read_to_string(&u.path)
+        .map_err(|e| ScenarioError::invalid("plant.urdf", format!("cannot read `{}`: {e}", u.path.display())))?;
+    let opts = crate::scenario::build::chain_opts(&u.spec.base, &u.spec.tip, u.spec.branches, u.spec.coulomb_smoothing);
+    let loaded = ppsmc_dynamics::urdf::load_str::<N>(&text, &opts)
+        .map_err(|e| ScenarioError::invalid("plant.urdf", e.to_string()))?;
+    let limits = urdf_limits(&text, &loaded).map_err(|e| ScenarioError::invalid("plant.urdf", e.to_string()))?;
+    let mut warnings = Vec::new();
+    // A URDF speed of 0, of more than PLACEHOLDER_SPEED or none is a placeholder: 4 rad/s instead.
+    let velocity: [f64; N] = core::array::from_fn(|i| {
+        let v = limits.velocity[i];
+        if v > 0.0 && v <= PLACEHOLDER_SPEED { v } else { 4.0 }
+    });
+    for i in 0..N {
+        let v = limits.velocity[i];
+        if !(v > 0.0 && v <= PLACEHOLDER_SPEED) {
+            warnings.push(format!(
+                "joint `{}`: URDF velocity limit {v} rad/s looks like a placeholder; the design uses {} rad/s unless [design] velocity states one",
+                u.joint_names[i], velocity[i]
+            ));
+        }
+    }
+    let bx0 = OperatingBox::from_chain(&truth, velocity).map_err(|e| pe("plant", e))?;
+    let joints = truth.joints();
+    let extra = u.spec.friction;
+    let links_mass: f64 = truth.links().iter().map(|l| l.mass).sum();
+    let file = FileDefaults {
+        coulomb: core::array::from_fn(|i| {
+            joints[i].friction.coulomb + extra.map_or(0.0, |f| f[i].coulomb.max(f[i].stiction))
+        }),
+        viscous: core::array::from_fn(|i| joints[i].friction.viscous + extra.map_or(0.0, |f| f[i].viscous)),
+        disturbance: disturbance_max(spec),
+        lower: bx0.lower,
+        upper: bx0.upper,
+        velocity,
+        payload_mass_max: 0.1 * links_mass,
+    };
+    let st = Statement::resolve(s.document(), spec, &file)?;
+    for i in 0..N {
+        let e = u.efforts[i];
+        if !(e > 0.0 && e.is_finite()) {
+            warnings.push(format!("joint `{}`: the URDF gives no effort limit", u.joint_names[i]));
+        } else if e >= PLACEHOLDER_EFFORT || (e - spec.torque_limit[i]).abs() > 1e-12 && spec.torque_limit[i] < e {
+            warnings.push(format!(
+                "joint `{}`: URDF effort {e} N·m{}; the design uses torque_limit = {} N·m",
+                u.joint_names[i],
+                if e >= PLACEHOLDER_EFFORT { " looks like a placeholder" } else { "" },
+                spec.torque_limit[i]
+            ));
+        }
+    }
+    let bare: Vec<&str> = (0..N).filter(|&i| joints[i].armature <= 0.0).map(|i| u.joint_names[i].as_str()).collect();
+    if !bare.is_empty() {
+        warnings.push(format!(
+            "no rotor inertia (armature = 0) on joint(s) {}: a light distal joint's inertia can be tiny and its M⁻¹ \
+             large (F3–F5 bind there); state the drive's reflected rotor inertia in [plant] armature if it has one",
+            bare.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        ));
+    }
+    let bx = OperatingBox::new(st.lower, st.upper, st.velocity).map_err(|e| pe("design.lower", e))?;
+    let family = Family {
+        coulomb: core::array::from_fn(|i| [0.0, st.coulomb[i]]),
+        viscous: core::array::from_fn(|i| [0.0, st.viscous[i]]),
+        disturbance: st.disturbance,
+        armature: core::array::from_fn(|i| {
+            [joints[i].armature * st.armature_scale[0], joints[i].armature * st.armature_scale[1]]
+        }),
+        ..Family::nominal(&truth)
+    }
+    .with_scales(st.mass_scale, st.inertia_scale)
+    .map_err(|e| pe("design.mass_scale", e))?
+    .with_payload(st.payload_mass, st.payload_com)
+    .map_err(|e| pe("design.payload_mass", e))?;
+    let options = BoundsOptions::new(spec.torque_limit).map_err(|e| pe("torque_limit", e))?;
+    let cb = chain_bounds(&truth, &bx, &family, &options).map_err(|e| pe("design", e))?;
+    let (reference, outside, e0, de0) = reference_of(spec, &st);
+    let loads = LoadBounds {
+        velocity_max: st.velocity,
+        gravity: cb.gravity,
+        coriolis: cb.coriolis,
+        friction: friction(&st),
+        disturbance: st.disturbance,
+        disturbance_step: st.disturbance,
+    };
+    let mut grid = vec![core::array::from_fn(|i| 0.5 * (bx.lower[i] + bx.upper[i]))];
+    for k in 1..256u64 {
+        let h: [f64; N] = halton_point(k);
+        grid.push(core::array::from_fn(|i| bx.lower[i] + h[i] * (bx.upper[i] - bx.lower[i])));
+    }
+    let model = model_table(u.spec.armature.map(|a| a.to_vec()));
+    let nominal = crate::scenario::build::nominal_inertia::<N>(spec, &model)?;
+    Ok(Case {
+        statement: st,
+        nominal,
+        model,
+        truth: None,
+        inertia_bounds: Some(InertiaBounds { max_abs: cb.max_abs, inverse_max_abs: cb.inverse_max_abs }),
+        grid: ConfigGrid(grid),
+        reference,
+        loads,
+        along: None,
+        initial_error: e0,
+        initial_error_rate: de0,
+        how: vec![
+            format!(
+                "max|M_ij|, max|(M⁻¹)_ij|, gravity, Coriolis: chain_bounds over the family ({} evaluations: {} Halton samples \
+                 of the box, a compass search from the best, ×{:.2} margin; exact or guaranteed over the family, sampled in q: \
+                 docs/chain_bounds.md)",
+                cb.evaluations,
+                options.samples,
+                1.0 + cb.margin
+            ),
+            "M0 (the controller's model): its eigenvalues on the box centre and 255 Halton points".into(),
+            "friction, disturbance: the statement's bounds".into(),
+        ],
+        outside,
+        warnings,
+    })
+}

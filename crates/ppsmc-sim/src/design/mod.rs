@@ -1,0 +1,532 @@
+//! From what a user states about a robot to a controller that keeps the prescribed bound, with
+//! its certificate and a Monte Carlo that checks it (`docs/design.md`): `ppsmc design FILE`.
+//!
+//! ```no_run
+//! use ppsmc_sim::design::{DesignOptions, design};
+//! use ppsmc_sim::scenario::Scenario;
+//!
+//! let s = Scenario::load("scenarios/paper_printed.toml".as_ref())?;
+//! let d = design(&s, &DesignOptions::default())?;
+//! println!("{d}");                           // the choices, the certificate, what would buy a guarantee
+//! std::fs::write("designed.toml", d.scenario_toml()?)?;
+//! let v = d.verify(None)?;                   // the stated family and faults, a few hundred seeded runs
+//! assert!(v.controllers[0].violation_rate <= 0.01);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! The steps, each in its own file: [`statement`] reads `[design]`; `case` computes the
+//! robot's bounds over the stated family (the two-link arm in closed form, a URDF chain with
+//! `ppsmc_dynamics::bounds::chain_bounds`); [`rule`] chooses every gain from those bounds;
+//! the feasibility report (`crate::feasibility`) is the certificate; `verify` writes and runs
+//! the Monte Carlo.
+
+mod case;
+pub mod rule;
+pub mod statement;
+mod verify;
+
+pub use verify::Verification;
+
+use crate::feasibility::{FeasibilityReport, Laws, ObserverBounds, report};
+use crate::scenario::{Count, Counted, PlantN, Rigid, Scenario, ScenarioError, Spec, SpecRefs, Visitor};
+use case::Case;
+use core::fmt;
+use ppsmc::{Drive, PpfParams};
+use toml::{Table, Value};
+
+/// Options of [`design`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignOptions {
+    /// Search what would buy a guarantee (loop rate, torque, funnel width) and the tightest
+    /// funnel the design keeps (default true).
+    pub search: bool,
+}
+
+impl Default for DesignOptions {
+    fn default() -> Self {
+        Self { search: true }
+    }
+}
+
+/// A knob that, turned far enough, makes every row of the certificate hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Purchase {
+    /// `"loop rate"`, `"torque limit"` or `"funnel width"`.
+    pub knob: &'static str,
+    /// The factor on it (`None`: not within the searched range).
+    pub factor: Option<f64>,
+    /// The value it gives, in words.
+    pub value: String,
+}
+
+/// One row of the certificate, with the joint count erased.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CertificateRow {
+    /// `F1` … `F6`.
+    pub check: String,
+    /// What is compared.
+    pub what: String,
+    /// 1-based joint.
+    pub joint: Option<usize>,
+    /// Needed.
+    pub lhs: f64,
+    /// Available.
+    pub rhs: f64,
+    /// The row holds.
+    pub pass: bool,
+    /// What it rests on.
+    pub assumption: String,
+}
+
+/// A design: the controller table, the certificate and what it would take to get one.
+#[derive(Clone, Debug)]
+pub struct Design {
+    /// The `[controller]` table of the funnel law.
+    pub controller: Table,
+    /// The `[controller]` table of the LADRC designed from the same statement.
+    pub ladrc: Table,
+    /// The prescribed funnel (`[score] funnel`, Table 2 by default), as a table.
+    pub funnel: Table,
+    /// The funnel the controller enforces (inside the prescribed one), as a table.
+    pub enforced: Table,
+    /// Every row of the certificate but F0 holds (no check predicts a violation).
+    pub keeps: bool,
+    /// The certificate as a Markdown table (the feasibility report of the designed law).
+    pub certificate: String,
+    /// The certificate's rows.
+    pub rows: Vec<CertificateRow>,
+    /// The binding row: the most violated one, or the tightest.
+    pub binding: Option<CertificateRow>,
+    /// What would make every row hold, when one fails.
+    pub purchases: Vec<Purchase>,
+    /// The tightest funnel the rule keeps, as a factor on `ε` (`None`: not searched, or not
+    /// even the prescribed one).
+    pub tightest: Option<f64>,
+    /// Why each gain is what it is.
+    pub why: Vec<String>,
+    /// How each bound was computed.
+    pub how: Vec<String>,
+    /// The statement as resolved (key = value, defaults marked).
+    pub statement: Vec<String>,
+    /// Warnings about the file.
+    pub warnings: Vec<String>,
+    /// Where the reference leaves the operating box: `joint (1-based), time, what`.
+    pub outside: Vec<(usize, f64, String)>,
+    /// The file's document with the designed controller (and its funnel) in place.
+    pub document: Table,
+    /// The verification sweep's document.
+    pub sweep: Table,
+}
+
+/// Designs the controller of a scenario file from its `[design]` statement (`docs/design.md`).
+///
+/// Plants: the paper's two-link arm and URDF chains (1–7 joints). Dual-motor joints are
+/// refused naming `plant.kind`.
+pub fn design(s: &Scenario, opts: &DesignOptions) -> Result<Design, ScenarioError> {
+    struct V<'s>(&'s Scenario, DesignOptions);
+    impl<'a, 's> Visitor<SpecRefs<'a>> for V<'s> {
+        type Output = Result<Design, ScenarioError>;
+        fn visit<const N: usize>(self, spec: &'a Spec<N>) -> Self::Output
+        where
+            Count<N>: Counted<N>,
+        {
+            let case = match &spec.plant {
+                PlantN::Rigid(Rigid::TwoLinkArm(_)) => {
+                    let s2 = self.0.spec::<2>().ok_or_else(|| ScenarioError::invalid("plant", "expected 2 joints"))?;
+                    let c = case::two_link(self.0, s2)?;
+                    return design_n::<2>(self.0, s2, c, &self.1);
+                }
+                #[cfg(feature = "urdf")]
+                PlantN::Rigid(Rigid::Urdf(_)) => case::chain::<N>(self.0, spec)?,
+                PlantN::DualMotor { .. } => {
+                    return Err(ScenarioError::invalid(
+                        "plant.kind",
+                        "`ppsmc design` covers rigid joints (two_link_arm, urdf); for dual-motor joints design the \
+                         load's controller on a `urdf` or `two_link_arm` file of the load (docs/design.md §6)",
+                    ));
+                }
+                _ => {
+                    return Err(ScenarioError::invalid(
+                        "plant.kind",
+                        "`ppsmc design` covers two_link_arm and urdf plants",
+                    ));
+                }
+            };
+            design_n::<N>(self.0, spec, case, &self.1)
+        }
+    }
+    s.typed().visit(V(s, *opts))
+}
+
+/// The design rule and the certificate at one drive and funnel.
+fn certify<const N: usize>(
+    case: &Case<N>,
+    drive: Drive<f64, N>,
+    funnel: PpfParams<f64, N>,
+) -> (rule::Choice<N>, FeasibilityReport<N>) {
+    let z = [0.0; N];
+    let first = report(&case.inputs(drive, funnel, ObserverBounds { error: z, rate: None, bandwidth: None }));
+    let choice =
+        rule::choose(&first.derived, &case.statement, &drive, &funnel, (case.initial_error, case.initial_error_rate));
+    let obs = ObserverBounds { error: choice.push, rate: None, bandwidth: Some(choice.omega_o) };
+    let mut inp = case.inputs(drive, funnel, obs);
+    inp.laws = Laws { funnel: Some(choice.params), ..Laws::default() };
+    (choice, report(&inp))
+}
+
+/// The largest rate the funnel may close at that the reference leaves torque for
+/// (`docs/design.md` §3.1).
+pub const RATE_CAP: f64 = 4.0;
+
+/// The funnel the controller enforces: the prescribed one with its rate `a` raised as far as
+/// the torque left along the reference allows the start transient (`A_req ∝ a²` against the
+/// push-back along `q_d`), at most ×[`RATE_CAP`]. `ε ρ_{a'}(t) ≤ ε ρ_a(t)` for `a' ≥ a` (same `μ0`,
+/// `μ`, `ε`): keeping it keeps the prescribed funnel.
+fn enforced_funnel<const N: usize>(
+    case: &Case<N>,
+    drive: Drive<f64, N>,
+    prescribed: PpfParams<f64, N>,
+) -> (PpfParams<f64, N>, String) {
+    let z = [0.0; N];
+    let r = report(&case.inputs(drive, prescribed, ObserverBounds { error: z, rate: None, bandwidth: None }));
+    let d = &r.derived;
+    let mut k = RATE_CAP;
+    for i in 0..N {
+        let room = if d.push_back[i][1].is_finite() { d.push_back[i][1] } else { d.push_back[i][0] };
+        let need = d.demand[i];
+        let ki = if need > 0.0 && room.is_finite() { (room / need).max(0.0).sqrt() } else { RATE_CAP };
+        k = k.min(ki);
+    }
+    if k > 1.0 {
+        let f = PpfParams { a: prescribed.a * k, ..prescribed };
+        let note = format!(
+            "enforced funnel: the prescribed one with a = {:.4} instead of {} (×{k:.3}: the start transient A_req ∝ a²              fits the torque margin A_pb left along the reference; at most ×{RATE_CAP}); inside the prescribed one at every t",
+            f.a, prescribed.a
+        );
+        (f, note)
+    } else {
+        (
+            prescribed,
+            format!(
+                "enforced funnel: the prescribed one (no torque margin along the reference for a faster start: ×{k:.3})"
+            ),
+        )
+    }
+}
+
+/// The smallest factor `k ∈ [1, hi]` at which `ok(k)` holds, by bisection (assumes `ok` is
+/// monotone; `None` if `ok(hi)` fails).
+fn smallest(hi: f64, ok: impl Fn(f64) -> bool) -> Option<f64> {
+    if !ok(hi) {
+        return None;
+    }
+    let (mut lo, mut up) = (1.0f64, hi);
+    for _ in 0..30 {
+        let mid = (lo * up).sqrt();
+        if ok(mid) {
+            up = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(up)
+}
+
+fn rows_of<const N: usize>(r: &FeasibilityReport<N>) -> Vec<CertificateRow> {
+    r.rows
+        .iter()
+        .filter(|row| row.check != "F0")
+        .map(|row| CertificateRow {
+            check: row.check.to_string(),
+            what: row.what.clone(),
+            joint: row.joint.map(|j| j + 1),
+            lhs: row.lhs,
+            rhs: row.rhs,
+            pass: row.pass,
+            assumption: row.assumption.to_string(),
+        })
+        .collect()
+}
+
+fn value<T: serde::Serialize>(x: &T, what: &str) -> Result<Value, ScenarioError> {
+    Value::try_from(x).map_err(|e| ScenarioError::invalid(what, format!("internal: {e}")))
+}
+
+fn design_n<const N: usize>(
+    s: &Scenario,
+    spec: &Spec<N>,
+    case: Case<N>,
+    opts: &DesignOptions,
+) -> Result<Design, ScenarioError>
+where
+    Count<N>: Counted<N>,
+{
+    let drive = spec.drive();
+    let prescribed = spec.score.funnel.unwrap_or_default();
+    let (funnel, rate_note) = enforced_funnel(&case, drive, prescribed);
+    let (choice, rep) = certify(&case, drive, funnel);
+    let keeps = rep.practical();
+    let mut purchases = Vec::new();
+    let mut tightest = None;
+    if opts.search {
+        let holds = |d: Drive<f64, N>, f: PpfParams<f64, N>| certify(&case, d, f).1.practical();
+        if let (false, Some(b)) = (keeps, rep.binding()) {
+            // What makes the binding row hold, one knob at a time (the others as stated).
+            let key = (b.check, b.what.clone(), b.joint);
+            let row_holds = |d: Drive<f64, N>, f: PpfParams<f64, N>| {
+                let r = certify(&case, d, f).1;
+                r.rows.iter().filter(|x| (x.check, x.what.clone(), x.joint) == key).all(|x| x.pass)
+            };
+            let rate = smallest(1000.0, |k| row_holds(Drive { ts: drive.ts / k, ..drive }, funnel));
+            purchases.push(Purchase {
+                knob: "loop rate",
+                factor: rate,
+                value: rate.map_or("not within ×1000".into(), |k| {
+                    format!("{:.4} kHz (Ts = {:.4e} s)", k / drive.ts / 1e3, drive.ts / k)
+                }),
+            });
+            let torque = smallest(1000.0, |k| {
+                row_holds(Drive { torque_limit: drive.torque_limit.map(|t| t * k), ..drive }, funnel)
+            });
+            purchases.push(Purchase {
+                knob: "torque limit",
+                factor: torque,
+                value: torque.map_or("not within ×1000".into(), |k| {
+                    format!("{:?} N·m", drive.torque_limit.map(|t| (t * k * 1e3).round() / 1e3))
+                }),
+            });
+            let width =
+                smallest(1000.0, |k| row_holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * k), ..funnel }));
+            purchases.push(Purchase {
+                knob: "funnel width",
+                factor: width,
+                value: width.map_or("not within ×1000".into(), |k| {
+                    format!("ε = {:?}", funnel.epsilon.map(|e| (e * k * 1e6).round() / 1e6))
+                }),
+            });
+        } else {
+            // The tightest funnel: the smallest factor on ε at which every row still holds.
+            let (mut lo, mut hi) = (0.01f64, 1.0f64);
+            if holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * lo), ..funnel }) {
+                hi = lo;
+            } else {
+                for _ in 0..30 {
+                    let mid = (lo * hi).sqrt();
+                    if holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * mid), ..funnel }) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+            }
+            tightest = Some(hi);
+        }
+    }
+    // The tables.
+    let mut law = match value(&choice.params, "controller.funnel_rd2")? {
+        Value::Table(t) => t,
+        _ => Table::new(),
+    };
+    if let Some(v) = law.remove("velocity") {
+        law.insert("derivative".into(), v);
+    }
+    law.remove("kappa");
+    law.remove("theta");
+    let table_of = |f: &PpfParams<f64, N>| -> Result<Table, ScenarioError> {
+        match value(f, "score.funnel")? {
+            Value::Table(t) => Ok(t),
+            _ => Ok(Table::new()),
+        }
+    };
+    let funnel_t = table_of(&funnel)?;
+    let prescribed_t = table_of(&prescribed)?;
+    let mut why = choice.why;
+    let table = |law: Table| {
+        let mut c = Table::new();
+        c.insert("kind".into(), "funnel_rd2".into());
+        c.insert("model".into(), Value::Table(case.model.clone()));
+        c.insert("funnel".into(), Value::Table(funnel_t.clone()));
+        c.insert("funnel_rd2".into(), Value::Table(law));
+        c
+    };
+    // The velocity source: the ESO, unless the nominal run says the measured (or differenced)
+    // velocity keeps the funnel where the ESO does not (docs/design.md §3.4).
+    let mut measured = law.clone();
+    measured.insert("derivative".into(), "measured".into());
+    let nominal = |c: &Table| -> Result<(bool, f64), ScenarioError> {
+        let r = s.replacing("controller", Value::Table(c.clone()))?.run()?;
+        let ratio = r.metrics.max_bound_ratio.iter().copied().fold(0.0, f64::max);
+        Ok((r.metrics.diverged, if ratio.is_finite() { ratio } else { f64::INFINITY }))
+    };
+    let eso = nominal(&table(law.clone()))?;
+    let controller = if eso.0 || eso.1 >= 1.0 {
+        let m = nominal(&table(measured.clone()))?;
+        let pick = !m.0 && m.1 < eso.1;
+        why.push(format!(
+            "velocity source: nominal run with the ESO {} (max |e|/ερ = {:.3}), with the measured velocity {} ({:.3}): {}",
+            if eso.0 { "diverged" } else { "completed" },
+            eso.1,
+            if m.0 { "diverged" } else { "completed" },
+            m.1,
+            if pick { "measured" } else { "ESO" }
+        ));
+        if pick { table(measured) } else { table(law) }
+    } else {
+        why.push(format!("velocity source: the ESO (nominal run: max |e|/ερ = {:.3})", eso.1));
+        table(law)
+    };
+    let mut ladrc = Table::new();
+    ladrc.insert("kind".into(), "ladrc".into());
+    ladrc.insert("model".into(), Value::Table(case.model.clone()));
+    ladrc.insert("ladrc".into(), value(&choice.ladrc, "controller.ladrc")?);
+    let mut document = s.document().clone();
+    document.insert("controller".into(), Value::Table(controller.clone()));
+    // The runs are scored against the prescribed funnel, whatever the controller enforces.
+    let mut score = match document.get("score") {
+        Some(Value::Table(t)) => t.clone(),
+        _ => Table::new(),
+    };
+    score.insert("funnel".into(), Value::Table(prescribed_t.clone()));
+    document.insert("score".into(), Value::Table(score));
+    why.insert(0, rate_note);
+    let base = spec_base(spec);
+    if let (Some(b), Some(Value::Table(p))) = (&base, document.get_mut("plant")) {
+        absolutise(p, b);
+    }
+    let st = &case.statement;
+    let sweep = verify::sweep_document(spec, &case, &document, &controller, &ladrc)?;
+    let statement = statement_lines(st);
+    let binding = rep
+        .binding()
+        .map(|b| rows_of(&FeasibilityReport { rows: vec![b.clone()], derived: rep.derived.clone() }).pop());
+    Ok(Design {
+        controller,
+        ladrc,
+        funnel: prescribed_t,
+        enforced: funnel_t,
+        keeps,
+        certificate: rep.to_string(),
+        rows: rows_of(&rep),
+        binding: binding.flatten(),
+        purchases,
+        tightest,
+        why,
+        how: case.how.clone(),
+        statement,
+        warnings: case.warnings.clone(),
+        outside: case.outside.iter().map(|(j, t, w)| (j + 1, *t, w.clone())).collect(),
+        document,
+        sweep,
+    })
+}
+
+fn spec_base<const N: usize>(spec: &Spec<N>) -> Option<std::path::PathBuf> {
+    std::fs::canonicalize(&spec.context.base_dir).ok()
+}
+
+/// Makes `urdf = "…"` (here and in `load`) absolute, so the written file runs from anywhere.
+fn absolutise(plant: &mut Table, base: &std::path::Path) {
+    if let Some(Value::String(u)) = plant.get("urdf") {
+        let p = base.join(u);
+        plant.insert("urdf".into(), Value::String(p.to_string_lossy().into_owned()));
+    }
+    if let Some(Value::Table(l)) = plant.get_mut("load") {
+        absolutise(l, base);
+    }
+}
+
+fn statement_lines<const N: usize>(st: &statement::Statement<N>) -> Vec<String> {
+    let mark = |k: &str| if st.stated.iter().any(|s| s == k) { "" } else { "  (default)" };
+    let r = |x: &[f64]| x.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", ");
+    vec![
+        format!("mass_scale = [{}]{}", r(&st.mass_scale), mark("mass_scale")),
+        format!("inertia_scale = [{}]{}", r(&st.inertia_scale), mark("inertia_scale")),
+        format!("armature_scale = [{}]{}", r(&st.armature_scale), mark("armature_scale")),
+        format!("payload_mass = [{}] kg{}", r(&st.payload_mass), mark("payload_mass")),
+        format!("payload_com = [{}]–[{}] m{}", r(&st.payload_com[0]), r(&st.payload_com[1]), mark("payload_com")),
+        format!("coulomb = [{}] N·m{}", r(&st.coulomb), mark("coulomb")),
+        format!("viscous = [{}] N·m·s/rad{}", r(&st.viscous), mark("viscous")),
+        format!("disturbance = [{}] N·m{}", r(&st.disturbance), mark("disturbance")),
+        format!("lower = [{}] rad{}", r(&st.lower), mark("lower")),
+        format!("upper = [{}] rad{}", r(&st.upper), mark("upper")),
+        format!("velocity = [{}] rad/s{}", r(&st.velocity), mark("velocity")),
+        format!(
+            "sensors: resolution = {:.3e} rad, noise = {:.3e} rad, delay = {} samples, loss = {}{}",
+            st.sensors.resolution,
+            st.sensors.noise,
+            st.sensors.delay,
+            st.sensors.loss,
+            mark("sensors")
+        ),
+        format!("roughness = {} N·m per sample{}", st.roughness, mark("roughness")),
+        format!("verification: runs = {}, seed = {}, plant_dt = {:.3e} s", st.runs, st.seed, st.plant_dt),
+    ]
+}
+
+impl Design {
+    /// The file with the designed controller, as TOML.
+    pub fn scenario_toml(&self) -> Result<String, ScenarioError> {
+        toml::to_string(&self.document).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
+    }
+
+    /// The verification sweep, as TOML (`ppsmc sweep` runs it).
+    pub fn sweep_toml(&self) -> Result<String, ScenarioError> {
+        toml::to_string(&self.sweep).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
+    }
+
+    /// Runs the verification Monte Carlo (`runs`: the statement's unless given).
+    pub fn verify(&self, runs: Option<usize>) -> Result<Verification, ScenarioError> {
+        verify::run(&self.sweep, runs)
+    }
+}
+
+impl fmt::Display for Design {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "## Statement\n")?;
+        for l in &self.statement {
+            writeln!(f, "- {l}")?;
+        }
+        for w in &self.warnings {
+            writeln!(f, "- warning: {w}")?;
+        }
+        for (j, t, w) in &self.outside {
+            writeln!(f, "- **the reference leaves the operating box**: joint {j} at t = {t:.4} s: {w}")?;
+        }
+        writeln!(f, "\n## How the bounds were computed\n")?;
+        for l in &self.how {
+            writeln!(f, "- {l}")?;
+        }
+        writeln!(f, "\n## Choices\n")?;
+        for l in &self.why {
+            writeln!(f, "- {l}")?;
+        }
+        writeln!(f, "\n## Certificate (the feasibility report of the designed law)\n")?;
+        writeln!(f, "{}", self.certificate)?;
+        if self.keeps {
+            writeln!(f, "The design keeps the prescribed funnel: every row holds.")?;
+            if let Some(k) = self.tightest {
+                writeln!(f, "Tightest funnel every row still holds for: ε × {k:.4}.")?;
+            }
+        } else {
+            let b = self.binding.as_ref();
+            writeln!(
+                f,
+                "No guarantee: {} fails (binding: {} {}, joint {}).",
+                self.rows.iter().filter(|r| !r.pass).count(),
+                b.map_or("—", |b| b.check.as_str()),
+                b.map_or("", |b| b.what.as_str()),
+                b.and_then(|b| b.joint).map_or("—".into(), |j| j.to_string())
+            )?;
+            for p in &self.purchases {
+                writeln!(
+                    f,
+                    "- what would make the binding row hold: {} × {}: {}",
+                    p.knob,
+                    p.factor.map_or("—".into(), |k| format!("{k:.4}")),
+                    p.value
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
