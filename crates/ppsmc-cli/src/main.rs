@@ -268,6 +268,15 @@ fn dispatch(c: Command) -> Result<u8, String> {
                     println!("\n{}", d.certificate);
                 }
             }
+            // A URDF robot: what its file leaves out (placeholder limits, no rotor inertia), as the
+            // design reads it.
+            if s.two_link_arm().is_none() && s.coordinates() == s.joints() {
+                if let Ok(d) = ppsmc_sim::design::design(&s, &ppsmc_sim::design::DesignOptions { search: false }) {
+                    for w in &d.warnings {
+                        eprintln!("warning: {w}");
+                    }
+                }
+            }
             let text = ppsmc_sim::files::read_text(&file).map_err(|e| e.to_string())?;
             let sweep =
                 if text.contains("[sweep") { Some(Sweep::load(&file).map_err(|e| e.to_string())?) } else { None };

@@ -68,6 +68,21 @@ pub enum InertiaUncertainty<'a, const N: usize> {
 
 /// Bounds of the true inertia computed elsewhere (e.g. by `ppsmc_dynamics::bounds::chain_bounds`
 /// over a model family): when given, they replace the grid's `max|M_ij|` and `max|(M⁻¹)_ij|`.
+///
+/// ```
+/// use ppsmc::model::DiagonalInertia;
+/// use ppsmc::{Drive, PpfParams};
+/// use ppsmc_sim::feasibility::{ConfigGrid, FeasibilityInputs, InertiaBounds, report};
+///
+/// let m0 = DiagonalInertia([0.3]);
+/// let mut inputs = FeasibilityInputs::new(&m0, ConfigGrid::single([0.0]), Drive::<f64, 1>::default(), PpfParams::default());
+/// inputs.reference.acceleration = [10.0];
+/// // A family whose inertia reaches 0.5 kg·m²: F1 needs 0.5 · 10 N·m.
+/// inputs.inertia_bounds = Some(InertiaBounds { max_abs: [[0.5]], inverse_max_abs: [[1.0 / 0.25]] });
+/// let r = report(&inputs);
+/// let f1 = r.rows.iter().find(|row| row.check == "F1").unwrap();
+/// assert!((f1.lhs - 5.0).abs() < 1e-12);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InertiaBounds<const N: usize> {
     /// `max |M_ij|` over the configurations and the family.

@@ -23,6 +23,12 @@ pub(crate) fn radical_inverse(mut index: u64, base: u32) -> f64 {
 
 /// Point `index` of the `N`-dimensional Halton sequence in `[0, 1)^N` (`N ≤ 16`; coordinate `d`
 /// uses the `d`-th prime). Index 0 is the origin; callers start at 1.
+///
+/// ```
+/// use ppsmc_dynamics::bounds::halton_point;
+/// assert_eq!(halton_point::<2>(1), [0.5, 1.0 / 3.0]);
+/// assert_eq!(halton_point::<2>(2), [0.25, 2.0 / 3.0]);
+/// ```
 pub fn point<const N: usize>(index: u64) -> [f64; N] {
     core::array::from_fn(|d| radical_inverse(index, PRIMES[d % MAX_DIM]))
 }

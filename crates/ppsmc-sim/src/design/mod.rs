@@ -122,6 +122,22 @@ pub struct Design {
 ///
 /// Plants: the paper's two-link arm and URDF chains (1–7 joints). Dual-motor joints are
 /// refused naming `plant.kind`.
+///
+/// ```
+/// use ppsmc_sim::design::{DesignOptions, design};
+/// use ppsmc_sim::scenario::Scenario;
+///
+/// // The paper's arm with a stated payload range; no search for purchases (faster).
+/// let s = Scenario::from_toml_str("[sim]\nduration = 2.0\n[design]\npayload_mass = [0.0, 0.5]\n")?;
+/// let d = design(&s, &DesignOptions { search: false })?;
+/// assert_eq!(d.controller["kind"].as_str(), Some("funnel_rd2"));
+/// // Every gain is derived: here the acceleration limit is half of F0's a_max per joint.
+/// let limit = d.controller["funnel_rd2"]["accel_limit"].as_array().unwrap();
+/// assert!(limit.iter().all(|v| v.as_float().unwrap() > 0.0));
+/// // The certificate names the rows that fail and the one that binds.
+/// assert_eq!(d.keeps, d.rows.iter().all(|r| r.pass));
+/// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
+/// ```
 pub fn design(s: &Scenario, opts: &DesignOptions) -> Result<Design, ScenarioError> {
     struct V<'s>(&'s Scenario, DesignOptions);
     impl<'a, 's> Visitor<SpecRefs<'a>> for V<'s> {
@@ -474,7 +490,18 @@ impl Design {
         toml::to_string(&self.sweep).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
     }
 
-    /// Runs the verification Monte Carlo (`runs`: the statement's unless given).
+    /// Runs the verification Monte Carlo (`runs`: the statement's unless given): the designed
+    /// law first, then the LADRC.
+    ///
+    /// ```
+    /// # use ppsmc_sim::design::{DesignOptions, design};
+    /// # use ppsmc_sim::scenario::Scenario;
+    /// let s = Scenario::from_toml_str("[sim]\nduration = 1.0\n")?;
+    /// let v = design(&s, &DesignOptions { search: false })?.verify(Some(2))?;
+    /// assert_eq!(v.controllers[0].controller, "designed");
+    /// assert_eq!(v.controllers[1].controller, "ladrc");
+    /// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
+    /// ```
     pub fn verify(&self, runs: Option<usize>) -> Result<Verification, ScenarioError> {
         verify::run(&self.sweep, runs)
     }

@@ -23,6 +23,10 @@ pub const NOISE_SHARE: f64 = 0.5;
 /// The smallest loop gain of the sampled barrier over `γ`, in units of `T P / W`: `min_x x(1 +
 /// v²)/(1 − v²)²` with `v = 2/(x + √(x² + 4))`, `x = γ/P` (at `x = 1.574`; `docs/design.md` §3.3).
 pub const LOOP_GAIN_MIN: f64 = 3.3302;
+/// Where that minimum lies: `γ = 1.574 P`.
+pub const LOOP_GAIN_ARGMIN: f64 = 1.574;
+/// The gain margin `γ` keeps on the sampled barrier loop: loop gain ≤ `c_max / GAIN_MARGIN`.
+pub const GAIN_MARGIN: f64 = 2.0;
 /// The margin on the stiffness window's feasibility: `W = νψ_∞ ≥ WINDOW_MARGIN · 3.33 T P / c_max`.
 pub const WINDOW_MARGIN: f64 = 1.05;
 /// LADRC: `ω_c = ω_o / LADRC_RATIO` (the usual 3–5).
@@ -49,7 +53,25 @@ fn roughness(m: f64, ts: f64, sigma: f64, w: f64, gamma: f64, width: f64) -> f64
     m * ts * sigma * (w * w * w + 3.0 * gamma * w * w / width)
 }
 
-/// The rule (`docs/design.md` §3).
+/// The rule (`docs/design.md` §3): the law's parameters from the report's derived bounds, the
+/// statement, the drive, the funnel the law enforces and `(e(0), ė(0))`.
+///
+/// ```
+/// use ppsmc::model::DiagonalInertia;
+/// use ppsmc::{Drive, PpfParams};
+/// use ppsmc_sim::design::rule::choose;
+/// use ppsmc_sim::design::statement::Statement;
+/// use ppsmc_sim::feasibility::{ConfigGrid, FeasibilityInputs, report};
+///
+/// let m0 = DiagonalInertia([0.2]);
+/// let inputs = FeasibilityInputs::new(&m0, ConfigGrid::single([0.0]), Drive::<f64, 1>::default(), PpfParams::default());
+/// let d = report(&inputs).derived;
+/// let st = Statement::conservative([50.0], 1e-3);
+/// let c = choose(&d, &st, &inputs.drive, &inputs.funnel, ([0.0], [0.0]));
+/// // Half of F0's a_max, the ESO at most 0.2/Ts, α = 5a.
+/// assert!((c.params.accel_limit[0] - 0.5 * d.accel_max[0]).abs() < 1e-9);
+/// assert!(c.omega_o[0] <= 0.2 / inputs.drive.ts + 1e-9 && c.params.alpha[0] == 5.0 * inputs.funnel.a);
+/// ```
 pub fn choose<const N: usize>(
     d: &Derived<N>,
     st: &Statement<N>,
@@ -87,12 +109,34 @@ pub fn choose<const N: usize>(
         let nu_window =
             WINDOW_MARGIN * LOOP_GAIN_MIN * ts * push[i] * (1 + delay.saturating_sub(1)) as f64 / (c_max * psi_inf);
         p.nu[i] = (2.0 * p.alpha[i]).max(1.5 * v0).max(nu_window);
-        // 4. γ: the geometric middle of the stiffness window at this push.
+        // 4. γ: the largest gain with a gain margin of GAIN_MARGIN on the sampled barrier loop
+        //    (loop gain ≤ c_max / GAIN_MARGIN); in a window too narrow for that margin, its
+        //    geometric middle.
         let win = stiffness_window(&p, funnel, drive, &push, delay > 0);
-        p.gamma[i] = match win[i].gamma_range {
-            Some([lo, hi]) => (lo * hi).sqrt(),
-            None => 0.5 * p.nu[i] * psi_inf / ts,
+        let loop_gain = |g: f64| {
+            let mut q = p;
+            q.gamma[i] = g;
+            stiffness_window(&q, funnel, drive, &push, delay > 0)[i].loop_gain.lhs
         };
+        let target = c_max / GAIN_MARGIN;
+        let (gamma, how) = match win[i].gamma_range {
+            Some([lo, hi]) => {
+                // The loop gain is smallest near γ = 1.574 P and grows above it.
+                let bottom = (LOOP_GAIN_ARGMIN * push[i]).clamp(lo, hi);
+                if loop_gain(bottom) <= target {
+                    let (mut a, mut b) = (bottom, hi);
+                    for _ in 0..60 {
+                        let m = (a * b).sqrt();
+                        if loop_gain(m) <= target { a = m } else { b = m }
+                    }
+                    (a, "the largest γ with a gain margin of 2 on the sampled barrier loop")
+                } else {
+                    ((lo * hi).sqrt(), "the middle of the stiffness window (too narrow for a gain margin of 2)")
+                }
+            }
+            None => (0.5 * p.nu[i] * psi_inf / ts, "no stiffness window: half its top"),
+        };
+        p.gamma[i] = gamma;
         // 5. The observer: as fast as the period allows, as slow as the noise asks, fast enough to
         //    follow a jump within 1/a.
         let w_sample = ESO_OMEGA_TS / (ts * delay.max(1) as f64);
@@ -123,7 +167,7 @@ pub fn choose<const N: usize>(
         why.push(format!(
             "joint {}: accel_limit = {:.4e} rad/s² ({source}); P = {:.4e} rad/s² \
              (largest jump of Φ); α = {}·a = {:.4e} 1/s; ν = {:.4e} 1/s (max of 2α, 1.5|v(0)|, the window's need {:.4e}); \
-             γ = {:.4e} rad/s² (middle of the stiffness window); ω_o = {:.4e} rad/s ({bind}: period {:.4e}, noise {:.4e}, \
+             γ = {:.4e} rad/s² ({how}); ω_o = {:.4e} rad/s ({bind}: period {:.4e}, noise {:.4e}, \
              catch-up {:.4e})",
             i + 1,
             p.accel_limit[i],

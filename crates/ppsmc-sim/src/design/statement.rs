@@ -151,6 +151,40 @@ pub(crate) struct FileDefaults<const N: usize> {
 }
 
 impl<const N: usize> Statement<N> {
+    /// The defaults for a robot of which nothing is stated but its torque limit and period: no
+    /// friction or disturbance in a file, so 1 % / 0.2 % / 2 % of the torque limit; the box ±π,
+    /// 4 rad/s; the default sensors; no payload.
+    ///
+    /// ```
+    /// use ppsmc_sim::design::statement::Statement;
+    /// let st = Statement::conservative([50.0, 20.0], 1e-3);
+    /// assert_eq!(st.coulomb, [0.5, 0.2]);
+    /// assert_eq!(st.disturbance, [1.0, 0.4]);
+    /// assert_eq!(st.sensors.delay, 1);
+    /// ```
+    pub fn conservative(torque_limit: [f64; N], ts: f64) -> Self {
+        let pi = core::f64::consts::PI;
+        Self {
+            mass_scale: [0.8, 1.2],
+            inertia_scale: [0.8, 1.2],
+            armature_scale: [0.8, 1.2],
+            payload_mass: [0.0, 0.0],
+            payload_com: [[0.0; 3], [0.0, 0.0, 0.1]],
+            coulomb: torque_limit.map(|t| 0.01 * t),
+            viscous: torque_limit.map(|t| 0.002 * t),
+            disturbance: torque_limit.map(|t| 0.02 * t),
+            lower: [-pi; N],
+            upper: [pi; N],
+            velocity: [4.0; N],
+            sensors: Sensors { resolution: core::f64::consts::TAU / 1_048_576.0, noise: 2e-5, delay: 1, loss: 1e-3 },
+            roughness: 1.0,
+            runs: 200,
+            seed: 1,
+            plant_dt: ts / 5.0,
+            stated: Vec::new(),
+        }
+    }
+
     /// Resolves `[design]` (absent: every default) against the file.
     pub(crate) fn resolve(doc: &Table, spec: &Spec<N>, file: &FileDefaults<N>) -> Result<Self, ScenarioError> {
         let raw: Raw = match doc.get("design") {

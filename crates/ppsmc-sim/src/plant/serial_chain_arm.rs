@@ -31,6 +31,20 @@ impl<const N: usize, D: Disturbance<N>> SerialChainArm<N, D> {
 
     /// Ends a run that leaves the chain's joint position limits (a continuous joint's infinite
     /// limits never end it): [`crate::Divergence::OutsideLimits`].
+    ///
+    /// ```
+    /// use ppsmc_dynamics::serial_chain::{JointSpec, LinkInertial, SerialChain};
+    /// use ppsmc_dynamics::spatial::Transform;
+    /// use ppsmc_sim::plant::{NoDisturbance, Plant};
+    /// use ppsmc_sim::plant::serial_chain_arm::SerialChainArm;
+    ///
+    /// let mut j = JointSpec::revolute(Transform::identity(), [0.0, 0.0, 1.0]);
+    /// (j.lower, j.upper) = (-1.0, 1.0);
+    /// let chain = SerialChain::new([j], [LinkInertial::point_mass(1.0, [0.5, 0.0, 0.0])])?;
+    /// let arm = SerialChainArm::new(chain, NoDisturbance).with_position_limits();
+    /// assert_eq!(arm.position_limits(), Some([(-1.0, 1.0)]));
+    /// # Ok::<(), ppsmc::ParamError>(())
+    /// ```
     pub fn with_position_limits(mut self) -> Self {
         self.limits = Some(core::array::from_fn(|i| (self.truth.joints()[i].lower, self.truth.joints()[i].upper)));
         self
