@@ -6,6 +6,9 @@ use crate::scenario::{ScenarioError, Spec};
 use serde::Deserialize;
 use toml::Table;
 
+/// RK4 steps per control period in the verification (unless `plant_dt` is stated).
+pub const VERIFY_SUBSTEPS: f64 = 5.0;
+
 /// A value per joint: one number for every joint, or a list of `N`.
 #[derive(Deserialize, Clone, Debug, PartialEq)]
 #[serde(untagged)]
@@ -100,7 +103,8 @@ pub struct Statement<const N: usize> {
     pub runs: usize,
     /// Verification seed (default 1).
     pub seed: u64,
-    /// Verification plant step (s; default: the file's `[sim] plant_dt`, else `Ts/5`).
+    /// Verification plant step (s; default `Ts/5`, 0.2 ms at 1 kHz: `docs/design.md` §5 gives
+    /// its error against 0.1 ms).
     pub plant_dt: f64,
     /// The keys the user wrote (the rest are defaults).
     pub stated: Vec<String>,
@@ -264,7 +268,7 @@ impl<const N: usize> Statement<N> {
             return Err(ScenarioError::invalid("design.runs", format!("{runs}: expected 1 to 100000 runs")));
         }
         let ts = spec.sim.ts;
-        let plant_dt = raw.plant_dt.unwrap_or(if spec.sim.plant_dt > 0.0 { spec.sim.plant_dt } else { ts / 5.0 });
+        let plant_dt = raw.plant_dt.unwrap_or(ts / VERIFY_SUBSTEPS);
         let steps = ts / plant_dt;
         if !(plant_dt.is_finite() && plant_dt > 0.0 && plant_dt <= ts && (steps - steps.round()).abs() < 1e-6) {
             return Err(ScenarioError::invalid(
