@@ -38,8 +38,8 @@ mod terms;
 #[cfg(feature = "urdf")]
 mod urdf_limits;
 
-#[cfg(feature = "urdf")]
 pub use halton::point as halton_point;
+#[cfg(feature = "urdf")]
 pub use urdf_limits::{UrdfLimits, urdf_limits};
 
 use crate::serial_chain::{JointKind, SerialChain};

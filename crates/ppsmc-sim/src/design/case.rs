@@ -14,8 +14,10 @@ use ppsmc::linalg::Matrix;
 use ppsmc::{Drive, PpfParams};
 
 /// A URDF speed limit above this (rad/s) is taken for a placeholder.
+#[cfg(feature = "urdf")]
 pub const PLACEHOLDER_SPEED: f64 = 100.0;
 /// A URDF effort at or above this (N·m) is taken for a placeholder.
+#[cfg(feature = "urdf")]
 pub const PLACEHOLDER_EFFORT: f64 = 1000.0;
 
 /// A boxed inertia function.

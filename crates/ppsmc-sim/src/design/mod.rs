@@ -146,29 +146,24 @@ pub fn design(s: &Scenario, opts: &DesignOptions) -> Result<Design, ScenarioErro
         where
             Count<N>: Counted<N>,
         {
-            let case = match &spec.plant {
+            match &spec.plant {
                 PlantN::Rigid(Rigid::TwoLinkArm(_)) => {
                     let s2 = self.0.spec::<2>().ok_or_else(|| ScenarioError::invalid("plant", "expected 2 joints"))?;
                     let c = case::two_link(self.0, s2)?;
-                    return design_n::<2>(self.0, s2, c, &self.1);
+                    design_n::<2>(self.0, s2, c, &self.1)
                 }
                 #[cfg(feature = "urdf")]
-                PlantN::Rigid(Rigid::Urdf(_)) => case::chain::<N>(self.0, spec)?,
-                PlantN::DualMotor { .. } => {
-                    return Err(ScenarioError::invalid(
-                        "plant.kind",
-                        "`ppsmc design` covers rigid joints (two_link_arm, urdf); for dual-motor joints design the \
-                         load's controller on a `urdf` or `two_link_arm` file of the load (docs/design.md §6)",
-                    ));
+                PlantN::Rigid(Rigid::Urdf(_)) => {
+                    let c = case::chain::<N>(self.0, spec)?;
+                    design_n::<N>(self.0, spec, c, &self.1)
                 }
-                _ => {
-                    return Err(ScenarioError::invalid(
-                        "plant.kind",
-                        "`ppsmc design` covers two_link_arm and urdf plants",
-                    ));
-                }
-            };
-            design_n::<N>(self.0, spec, case, &self.1)
+                PlantN::DualMotor { .. } => Err(ScenarioError::invalid(
+                    "plant.kind",
+                    "`ppsmc design` covers rigid joints (two_link_arm, urdf); for dual-motor joints design the \
+                     load's controller on a `urdf` or `two_link_arm` file of the load (docs/design.md §6)",
+                )),
+                _ => Err(ScenarioError::invalid("plant.kind", "`ppsmc design` covers two_link_arm and urdf plants")),
+            }
         }
     }
     s.typed().visit(V(s, *opts))

@@ -817,6 +817,7 @@ where
 }
 
 /// A URDF speed limit above this (rad/s) is a placeholder and not checked.
+#[cfg(feature = "urdf")]
 const PLACEHOLDER_SPEED: f64 = 100.0;
 
 /// The reference, sampled at `Ts`, inside the URDF's finite joint position limits and its speed
