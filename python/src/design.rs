@@ -68,7 +68,7 @@ pub(crate) fn design_dict<'py>(
             x.set_item("violation_rate", c.violation_rate)?;
             x.set_item("diverged", c.diverged)?;
             x.set_item("refused", c.refused)?;
-            x.set_item("rmse_p50", c.rmse.iter().map(|p| p.p50.unwrap_or(f64::NAN)).collect::<Vec<_>>())?;
+            x.set_item("rmse_p50", c.rmse.iter().map(|p| p.p50).collect::<Vec<_>>())?; // None: no completed run
             x.set_item("torque_rms_delta_p50", c.torque_rms_delta_p50.clone())?;
             list.append(x)?;
         }

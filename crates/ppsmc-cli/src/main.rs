@@ -253,27 +253,33 @@ fn dispatch(c: Command) -> Result<u8, String> {
                 return Err(format!("{}{more}", all.join("\nerror: ")));
             }
             let s = Scenario::load(&file).map_err(|e| e.to_string())?;
-            if feasibility {
-                if s.two_link_arm().is_some() {
-                    let r = ppsmc_sim::scenario::feasibility_report(&s, velocity_max, observer_error)
-                        .map_err(|e| e.to_string())?;
-                    println!("{r}");
-                } else {
-                    // Any other plant: the bounds over its [design] statement, the designed law's rows.
-                    let d = ppsmc_sim::design::design(&s, &ppsmc_sim::design::DesignOptions { search: false })
-                        .map_err(|e| e.to_string())?;
-                    for l in &d.how {
-                        println!("- {l}");
-                    }
-                    println!("\n{}", d.certificate);
+            // A URDF robot: the bounds over its [design] statement, as the design reads them; what
+            // its file leaves out (placeholder limits, no rotor inertia) as warnings.
+            let urdf = s.two_link_arm().is_none() && s.coordinates() == s.joints();
+            let design = if urdf {
+                Some(ppsmc_sim::design::design(&s, &ppsmc_sim::design::DesignOptions { search: false }))
+            } else {
+                None
+            };
+            if let Some(Ok(d)) = &design {
+                for w in &d.warnings {
+                    eprintln!("warning: {w}");
                 }
             }
-            // A URDF robot: what its file leaves out (placeholder limits, no rotor inertia), as the
-            // design reads it.
-            if s.two_link_arm().is_none() && s.coordinates() == s.joints() {
-                if let Ok(d) = ppsmc_sim::design::design(&s, &ppsmc_sim::design::DesignOptions { search: false }) {
-                    for w in &d.warnings {
-                        eprintln!("warning: {w}");
+            if feasibility {
+                match design {
+                    None => {
+                        let r = ppsmc_sim::scenario::feasibility_report(&s, velocity_max, observer_error)
+                            .map_err(|e| e.to_string())?;
+                        println!("{r}");
+                    }
+                    // Any other plant: the designed law's rows.
+                    Some(d) => {
+                        let d = d.map_err(|e| e.to_string())?;
+                        for l in &d.how {
+                            println!("- {l}");
+                        }
+                        println!("\n{}", d.certificate);
                     }
                 }
             }

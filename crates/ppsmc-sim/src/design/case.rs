@@ -2,7 +2,7 @@
 //! over the stated family and operating box, its reference and initial state
 //! (`docs/design.md` §2). One constructor per plant kind; everything after is common.
 
-use super::statement::{FileDefaults, Statement};
+use super::statement::{DEFAULT_SPEED, FileDefaults, Statement};
 use crate::feasibility::{
     AlongReference, ConfigGrid, FeasibilityInputs, InertiaBounds, InertiaFn, InertiaUncertainty, LoadBounds,
     ObserverBounds, ReferenceBounds, TwoLinkBounds,
@@ -12,13 +12,6 @@ use crate::scenario::{Scenario, ScenarioError, Spec};
 use crate::signal::Signal;
 use ppsmc::linalg::Matrix;
 use ppsmc::{Drive, PpfParams};
-
-/// A URDF speed limit above this (rad/s) is taken for a placeholder.
-#[cfg(feature = "urdf")]
-pub const PLACEHOLDER_SPEED: f64 = 100.0;
-/// A URDF effort at or above this (N·m) is taken for a placeholder.
-#[cfg(feature = "urdf")]
-pub const PLACEHOLDER_EFFORT: f64 = 1000.0;
 
 /// A boxed inertia function.
 pub(crate) type InertiaBox<const N: usize> = InertiaFn<Box<dyn Fn(&[f64; N]) -> Matrix<f64, N>>>;
@@ -123,14 +116,16 @@ fn reference_of<const N: usize>(spec: &Spec<N>, st: &Statement<N>) -> ReferenceO
     (b, outside, e0, de0)
 }
 
-/// `max_t |d_i(t)|` of the file's disturbance (times its scale).
-fn disturbance_max<const N: usize>(spec: &Spec<N>) -> [f64; N] {
+/// `max_t |s(t)|` of a signal, sampled at `Ts` over the run.
+pub(crate) fn signal_max<const N: usize>(spec: &Spec<N>, s: &Signal) -> f64 {
     let ts = spec.sim.ts;
     let n = (spec.sim.duration / ts).round().max(1.0) as usize;
-    core::array::from_fn(|i| {
-        let s: &Signal = &spec.disturbance[i];
-        (0..=n).map(|k| s.eval(k as f64 * ts).0.abs()).fold(0.0, f64::max) * spec.disturbance_scale[i].abs()
-    })
+    (0..=n).map(|k| s.eval(k as f64 * ts).0.abs()).fold(0.0, f64::max)
+}
+
+/// `max_t |d_i(t)|` of the file's disturbance (times its scale).
+fn disturbance_max<const N: usize>(spec: &Spec<N>) -> [f64; N] {
+    core::array::from_fn(|i| signal_max(spec, &spec.disturbance[i]) * spec.disturbance_scale[i].abs())
 }
 
 fn friction<const N: usize>(st: &Statement<N>) -> [StribeckFriction; N] {
@@ -156,7 +151,7 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
         disturbance: disturbance_max(spec),
         lower: [-pi; 2],
         upper: [pi; 2],
-        velocity: [4.0; 2],
+        velocity: [DEFAULT_SPEED; 2],
         payload_mass_max: 1.0,
     };
     let st = Statement::resolve(s.document(), spec, &file)?;
@@ -237,27 +232,22 @@ pub(crate) fn chain<const N: usize>(s: &Scenario, spec: &Spec<N>) -> Result<Case
 where
     crate::scenario::Count<N>: crate::scenario::Counted<N>,
 {
+    use crate::scenario::build::{PLACEHOLDER_EFFORT, PLACEHOLDER_SPEED};
     use crate::scenario::{PlantN, Rigid};
-    use ppsmc_dynamics::bounds::{BoundsOptions, Family, OperatingBox, chain_bounds, halton_point, urdf_limits};
+    use ppsmc_dynamics::bounds::{BoundsOptions, Family, OperatingBox, chain_bounds, halton_point};
     let PlantN::Rigid(Rigid::Urdf(u)) = &spec.plant else {
         return Err(ScenarioError::invalid("plant.kind", "internal: not a URDF chain"));
     };
     let pe = |field: &str, e: ppsmc::ParamError| ScenarioError::invalid(field, e.to_string());
     let truth = crate::scenario::build::truth_chain(u, "plant")?;
-    let text = std::fs::read_to_string(&u.path)
-        .map_err(|e| ScenarioError::invalid("plant.urdf", format!("cannot read `{}`: {e}", u.path.display())))?;
-    let opts = crate::scenario::build::chain_opts(&u.spec.base, &u.spec.tip, u.spec.branches, u.spec.coulomb_smoothing);
-    let loaded = ppsmc_dynamics::urdf::load_str::<N>(&text, &opts)
-        .map_err(|e| ScenarioError::invalid("plant.urdf", e.to_string()))?;
-    let limits = urdf_limits(&text, &loaded).map_err(|e| ScenarioError::invalid("plant.urdf", e.to_string()))?;
     let mut warnings = Vec::new();
     // A URDF speed of 0, of more than PLACEHOLDER_SPEED or none is a placeholder: 4 rad/s instead.
     let velocity: [f64; N] = core::array::from_fn(|i| {
-        let v = limits.velocity[i];
-        if v > 0.0 && v <= PLACEHOLDER_SPEED { v } else { 4.0 }
+        let v = u.velocities[i];
+        if v > 0.0 && v <= PLACEHOLDER_SPEED { v } else { DEFAULT_SPEED }
     });
     for i in 0..N {
-        let v = limits.velocity[i];
+        let v = u.velocities[i];
         if !(v > 0.0 && v <= PLACEHOLDER_SPEED) {
             warnings.push(format!(
                 "joint `{}`: URDF velocity limit {v} rad/s looks like a placeholder; the design uses {} rad/s unless [design] velocity states one",

@@ -225,13 +225,16 @@ fn enforced_funnel<const N: usize>(
     }
 }
 
-/// The smallest factor `k ∈ [1, hi]` at which `ok(k)` holds, by bisection (assumes `ok` is
-/// monotone; `None` if `ok(hi)` fails).
-fn smallest(hi: f64, ok: impl Fn(f64) -> bool) -> Option<f64> {
+/// The smallest factor `k ∈ [lo, hi]` at which `ok(k)` holds, by geometric bisection (assumes
+/// `ok` is monotone; `None` if `ok(hi)` fails, `lo` if `ok(lo)` holds).
+fn smallest(lo: f64, hi: f64, ok: impl Fn(f64) -> bool) -> Option<f64> {
     if !ok(hi) {
         return None;
     }
-    let (mut lo, mut up) = (1.0f64, hi);
+    if ok(lo) {
+        return Some(lo);
+    }
+    let (mut lo, mut up) = (lo, hi);
     for _ in 0..30 {
         let mid = (lo * up).sqrt();
         if ok(mid) {
@@ -288,7 +291,7 @@ where
                 let r = certify(&case, d, f).1;
                 r.rows.iter().filter(|x| (x.check, x.what.clone(), x.joint) == key).all(|x| x.pass)
             };
-            let rate = smallest(1000.0, |k| row_holds(Drive { ts: drive.ts / k, ..drive }, funnel));
+            let rate = smallest(1.0, 1000.0, |k| row_holds(Drive { ts: drive.ts / k, ..drive }, funnel));
             purchases.push(Purchase {
                 knob: "loop rate",
                 factor: rate,
@@ -296,7 +299,7 @@ where
                     format!("{:.4} kHz (Ts = {:.4e} s)", k / drive.ts / 1e3, drive.ts / k)
                 }),
             });
-            let torque = smallest(1000.0, |k| {
+            let torque = smallest(1.0, 1000.0, |k| {
                 row_holds(Drive { torque_limit: drive.torque_limit.map(|t| t * k), ..drive }, funnel)
             });
             purchases.push(Purchase {
@@ -306,8 +309,9 @@ where
                     format!("{:?} N·m", drive.torque_limit.map(|t| (t * k * 1e3).round() / 1e3))
                 }),
             });
-            let width =
-                smallest(1000.0, |k| row_holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * k), ..funnel }));
+            let width = smallest(1.0, 1000.0, |k| {
+                row_holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * k), ..funnel })
+            });
             purchases.push(Purchase {
                 knob: "funnel width",
                 factor: width,
@@ -317,20 +321,8 @@ where
             });
         } else {
             // The tightest funnel: the smallest factor on ε at which every row still holds.
-            let (mut lo, mut hi) = (0.01f64, 1.0f64);
-            if holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * lo), ..funnel }) {
-                hi = lo;
-            } else {
-                for _ in 0..30 {
-                    let mid = (lo * hi).sqrt();
-                    if holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * mid), ..funnel }) {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-            }
-            tightest = Some(hi);
+            tightest =
+                smallest(0.01, 1.0, |k| holds(drive, PpfParams { epsilon: funnel.epsilon.map(|e| e * k), ..funnel }));
         }
     }
     // The tables.

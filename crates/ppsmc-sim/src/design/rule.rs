@@ -188,3 +188,36 @@ pub fn choose<const N: usize>(
     why.push(format!("LADRC: ω_o as the funnel law's ESO, ω_c = ω_o/{LADRC_RATIO}"));
     Choice { params: p, omega_o: omega, push, ladrc, why }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feasibility::{ConfigGrid, FeasibilityInputs, report};
+    use ppsmc::model::DiagonalInertia;
+
+    #[test]
+    fn the_noise_roughness_is_the_formula_of_the_docs() {
+        // m T σ (ω³ + 3γω²/W), docs/design.md §3.2, by hand: 0.5·1e-3·1e-5·(1e6 + 3·200·1e4/2).
+        assert!((roughness(0.5, 1e-3, 1e-5, 100.0, 200.0, 2.0) - 0.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_observer_bandwidth_spends_half_the_roughness_on_noise_when_the_noise_binds() {
+        let m0 = DiagonalInertia([0.5]);
+        let inputs =
+            FeasibilityInputs::new(&m0, ConfigGrid::single([0.0]), Drive::<f64, 1>::default(), PpfParams::default());
+        let d = report(&inputs).derived;
+        let mut st = Statement::conservative([50.0], 1e-3);
+        st.sensors.noise = 2e-4; // noisy enough that ω_noise < 0.2/Ts
+        let c = choose(&d, &st, &inputs.drive, &inputs.funnel, ([0.0], [0.0]));
+        let w = c.omega_o[0];
+        assert!(w < ESO_OMEGA_TS / 1e-3 && w > ESO_CATCH_UP * inputs.funnel.a, "ω_o = {w}");
+        let width = c.params.nu[0] * inputs.funnel.epsilon[0] * inputs.funnel.mu;
+        let r = roughness(d.true_abs_max[0][0], 1e-3, st.position_error(), w, c.params.gamma[0], width);
+        assert!((r - NOISE_SHARE * st.roughness).abs() < 1e-9, "{r}");
+        // Four times the noise: the bandwidth drops (ω³ dominates: by about 4^(1/3)).
+        st.sensors.noise = 8e-4;
+        let w4 = choose(&d, &st, &inputs.drive, &inputs.funnel, ([0.0], [0.0])).omega_o[0];
+        assert!(w4 < w && w4 > w / 4.0, "{w4} vs {w}");
+    }
+}

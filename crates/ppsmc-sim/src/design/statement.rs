@@ -6,6 +6,27 @@ use crate::scenario::{ScenarioError, Spec};
 use serde::Deserialize;
 use toml::Table;
 
+/// The default scale range of masses, inertias and rotor inertias.
+const SCALE: [f64; 2] = [0.8, 1.2];
+/// The default payload centre-of-mass box (m, tip frame).
+const PAYLOAD_COM: [[f64; 3]; 2] = [[0.0; 3], [0.0, 0.0, 0.1]];
+/// The smallest default Coulomb friction, viscous friction and disturbance, as shares of the
+/// torque limit (the viscous one per rad/s).
+const COULOMB_SHARE: f64 = 0.01;
+const VISCOUS_SHARE: f64 = 0.002;
+const DISTURBANCE_SHARE: f64 = 0.02;
+/// The file's friction and disturbance are taken this much larger by default.
+const FILE_FACTOR: f64 = 1.5;
+/// The default speed limit where none is known (rad/s).
+pub(crate) const DEFAULT_SPEED: f64 = 4.0;
+
+impl Sensors {
+    /// The default sensors: a 20-bit encoder per turn, 2·10⁻⁵ rad noise, one sample of delay,
+    /// one lost sample in a thousand.
+    pub const DEFAULT: Self =
+        Self { resolution: core::f64::consts::TAU / 1_048_576.0, noise: 2e-5, delay: 1, loss: 1e-3 };
+}
+
 /// RK4 steps per control period in the verification (unless `plant_dt` is stated).
 pub const VERIFY_SUBSTEPS: f64 = 5.0;
 
@@ -169,22 +190,22 @@ impl<const N: usize> Statement<N> {
     pub fn conservative(torque_limit: [f64; N], ts: f64) -> Self {
         let pi = core::f64::consts::PI;
         Self {
-            mass_scale: [0.8, 1.2],
-            inertia_scale: [0.8, 1.2],
-            armature_scale: [0.8, 1.2],
+            mass_scale: SCALE,
+            inertia_scale: SCALE,
+            armature_scale: SCALE,
             payload_mass: [0.0, 0.0],
-            payload_com: [[0.0; 3], [0.0, 0.0, 0.1]],
-            coulomb: torque_limit.map(|t| 0.01 * t),
-            viscous: torque_limit.map(|t| 0.002 * t),
-            disturbance: torque_limit.map(|t| 0.02 * t),
+            payload_com: PAYLOAD_COM,
+            coulomb: torque_limit.map(|t| COULOMB_SHARE * t),
+            viscous: torque_limit.map(|t| VISCOUS_SHARE * t),
+            disturbance: torque_limit.map(|t| DISTURBANCE_SHARE * t),
             lower: [-pi; N],
             upper: [pi; N],
-            velocity: [4.0; N],
-            sensors: Sensors { resolution: core::f64::consts::TAU / 1_048_576.0, noise: 2e-5, delay: 1, loss: 1e-3 },
+            velocity: [DEFAULT_SPEED; N],
+            sensors: Sensors::DEFAULT,
             roughness: 1.0,
             runs: 200,
             seed: 1,
-            plant_dt: ts / 5.0,
+            plant_dt: ts / VERIFY_SUBSTEPS,
             stated: Vec::new(),
         }
     }
@@ -205,15 +226,15 @@ impl<const N: usize> Statement<N> {
         let tl = spec.torque_limit;
         let coulomb = match per_joint::<N>(&raw.coulomb, "coulomb")? {
             Some(v) => nonneg(v, "coulomb")?,
-            None => core::array::from_fn(|i| (1.5 * file.coulomb[i]).max(0.01 * tl[i])),
+            None => core::array::from_fn(|i| (FILE_FACTOR * file.coulomb[i]).max(COULOMB_SHARE * tl[i])),
         };
         let viscous = match per_joint::<N>(&raw.viscous, "viscous")? {
             Some(v) => nonneg(v, "viscous")?,
-            None => core::array::from_fn(|i| (1.5 * file.viscous[i]).max(0.002 * tl[i])),
+            None => core::array::from_fn(|i| (FILE_FACTOR * file.viscous[i]).max(VISCOUS_SHARE * tl[i])),
         };
         let disturbance = match per_joint::<N>(&raw.disturbance, "disturbance")? {
             Some(v) => nonneg(v, "disturbance")?,
-            None => core::array::from_fn(|i| (1.5 * file.disturbance[i]).max(0.02 * tl[i])),
+            None => core::array::from_fn(|i| (FILE_FACTOR * file.disturbance[i]).max(DISTURBANCE_SHARE * tl[i])),
         };
         let lower = per_joint::<N>(&raw.lower, "lower")?.unwrap_or(file.lower);
         let upper = per_joint::<N>(&raw.upper, "upper")?.unwrap_or(file.upper);
@@ -237,11 +258,11 @@ impl<const N: usize> Statement<N> {
         let resolution = rs.resolution.unwrap_or(match f {
             Some(f) if f.counts_per_rev > 0.0 => core::f64::consts::TAU / f.counts_per_rev,
             Some(_) => 0.0,
-            None => core::f64::consts::TAU / 1_048_576.0,
+            None => Sensors::DEFAULT.resolution,
         });
-        let noise = rs.noise.unwrap_or(f.map_or(2e-5, |f| f.noise_q));
-        let delay = rs.delay.unwrap_or(f.map_or(1, |f| f.delay));
-        let loss = rs.loss.unwrap_or(f.map_or(1e-3, |f| f.loss_probability));
+        let noise = rs.noise.unwrap_or(f.map_or(Sensors::DEFAULT.noise, |f| f.noise_q));
+        let delay = rs.delay.unwrap_or(f.map_or(Sensors::DEFAULT.delay, |f| f.delay));
+        let loss = rs.loss.unwrap_or(f.map_or(Sensors::DEFAULT.loss, |f| f.loss_probability));
         for (k, v, hi) in [("resolution", resolution, 0.1), ("noise", noise, 0.1), ("loss", loss, 0.5)] {
             if !(v.is_finite() && (0.0..=hi).contains(&v)) {
                 return Err(ScenarioError::invalid(
@@ -277,12 +298,12 @@ impl<const N: usize> Statement<N> {
             ));
         }
         Ok(Self {
-            mass_scale: range(raw.mass_scale, [0.8, 1.2], "mass_scale", f64::MIN_POSITIVE)?,
-            inertia_scale: range(raw.inertia_scale, [0.8, 1.2], "inertia_scale", f64::MIN_POSITIVE)?,
-            armature_scale: range(raw.armature_scale, [0.8, 1.2], "armature_scale", 0.0)?,
+            mass_scale: range(raw.mass_scale, SCALE, "mass_scale", f64::MIN_POSITIVE)?,
+            inertia_scale: range(raw.inertia_scale, SCALE, "inertia_scale", f64::MIN_POSITIVE)?,
+            armature_scale: range(raw.armature_scale, SCALE, "armature_scale", 0.0)?,
             payload_mass: range(raw.payload_mass, [0.0, file.payload_mass_max], "payload_mass", 0.0)?,
             payload_com: {
-                let c = raw.payload_com.unwrap_or([[0.0; 3], [0.0, 0.0, 0.1]]);
+                let c = raw.payload_com.unwrap_or(PAYLOAD_COM);
                 if (0..3).any(|k| !(c[0][k].is_finite() && c[1][k].is_finite() && c[0][k] <= c[1][k])) {
                     return Err(ScenarioError::invalid(
                         "design.payload_com",

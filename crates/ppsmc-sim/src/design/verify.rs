@@ -144,13 +144,11 @@ pub(crate) fn sweep_document<const N: usize>(
     doc.insert("plant".into(), Value::Table(plant));
     // Disturbance: the file's signals scaled to the stated bound per joint; a joint without one
     // gets a sinusoid and a pulse (half the bound each).
-    let ts = spec.sim.ts;
-    let n = (spec.sim.duration / ts).round().max(1.0) as usize;
     let mut signals = Vec::new();
     let mut scale = Vec::new();
     for i in 0..N {
         let s = &spec.disturbance[i];
-        let m = (0..=n).map(|k| s.eval(k as f64 * ts).0.abs()).fold(0.0, f64::max);
+        let m = super::case::signal_max(spec, s);
         if m > 0.0 {
             signals.push(Value::try_from(s).map_err(|e| ScenarioError::invalid("disturbance", e.to_string()))?);
             scale.push(st.disturbance[i] / m);

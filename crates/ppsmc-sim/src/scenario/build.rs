@@ -44,6 +44,14 @@ pub(crate) struct Context {
     pub registry: Registry,
 }
 
+/// A URDF speed limit of 0 or above this (rad/s) is taken for a placeholder: not checked, not
+/// designed for.
+#[cfg(feature = "urdf")]
+pub(crate) const PLACEHOLDER_SPEED: f64 = 100.0;
+/// A URDF effort at or above this (N·m) is taken for a placeholder.
+#[cfg(feature = "urdf")]
+pub(crate) const PLACEHOLDER_EFFORT: f64 = 1000.0;
+
 /// A serial chain loaded from URDF, with what the scenario needs of the file.
 #[derive(Clone, Debug)]
 pub struct UrdfPlant<const N: usize> {
@@ -324,12 +332,7 @@ fn urdf_options(t: &Table, path: &str) -> Result<(String, String, Branches, f64)
 }
 
 #[cfg(feature = "urdf")]
-pub(crate) fn chain_opts<'a>(
-    base: &'a str,
-    tip: &'a str,
-    br: Branches,
-    sm: f64,
-) -> ppsmc_dynamics::urdf::ChainOptions<'a> {
+fn chain_opts<'a>(base: &'a str, tip: &'a str, br: Branches, sm: f64) -> ppsmc_dynamics::urdf::ChainOptions<'a> {
     use ppsmc_dynamics::urdf::{BranchPolicy, ChainOptions};
     let mut o = ChainOptions::new(base, tip).branches(match br {
         Branches::Reject => BranchPolicy::Reject,

@@ -816,10 +816,6 @@ where
     check_budget(spec, N, signals, spec.output.phi)
 }
 
-/// A URDF speed limit above this (rad/s) is a placeholder and not checked.
-#[cfg(feature = "urdf")]
-const PLACEHOLDER_SPEED: f64 = 100.0;
-
 /// The reference, sampled at `Ts`, inside the URDF's finite joint position limits and its speed
 /// limits (a placeholder speed of 0 or above 100 rad/s is not checked); the error names the
 /// joint, the time and the limit, and the opt-out `plant.check_limits = false`.
@@ -841,7 +837,7 @@ fn reference_within_limits<const N: usize>(
                 Some(format!("q_d = {q:.4} rad below the URDF's lower limit {lo:.4} rad"))
             } else if hi.is_finite() && q > hi {
                 Some(format!("q_d = {q:.4} rad above the URDF's upper limit {hi:.4} rad"))
-            } else if v > 0.0 && v <= PLACEHOLDER_SPEED && dq.abs() > v {
+            } else if v > 0.0 && v <= build::PLACEHOLDER_SPEED && dq.abs() > v {
                 Some(format!("|q̇_d| = {:.4} rad/s above the URDF's velocity limit {v:.4} rad/s", dq.abs()))
             } else {
                 None

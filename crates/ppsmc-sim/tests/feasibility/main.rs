@@ -105,6 +105,44 @@ fn decoupled_robot_rows_match_the_formulas_by_hand() {
     assert!(format!("{r}").contains("binding:"));
 }
 
+#[test]
+fn family_bounds_and_a_clamped_law_enter_the_rows_as_written() {
+    // A one-joint robot whose family's inertia reaches 0.4 and whose M⁻¹ reaches 1/0.25
+    // (docs/design.md §2): the rows use those, not the grid's M0 = 0.3.
+    let m0 = DiagonalInertia([0.3]);
+    let drive = Drive::new(1e-3, [50.0]).unwrap();
+    let mut inp = FeasibilityInputs::new(&m0, ConfigGrid::single([0.0]), drive, PpfParams::<f64, 1>::default());
+    let fr = StribeckFriction { coulomb: 2.0, stiction: 2.0, viscous: 0.0, ..StribeckFriction::default() };
+    inp.loads.velocity_max = [1.0];
+    inp.loads.gravity = [3.0];
+    inp.loads.friction = [fr];
+    inp.loads.disturbance_step = [1.5];
+    inp.reference.acceleration = [10.0];
+    let (m_hi, minv_hi) = (0.4, 1.0 / 0.25);
+    inp.inertia_bounds =
+        Some(ppsmc_sim::feasibility::InertiaBounds { max_abs: [[m_hi]], inverse_max_abs: [[minv_hi]] });
+    let r = report(&inp);
+    let d = &r.derived;
+    let load = d.load[0];
+    assert!(close(load, 3.0 + 2.0), "n̄ = gravity + Coulomb");
+    assert!(close(row(&r, "F1", "torque along the reference, worst", 0).lhs, m_hi * 10.0 + load));
+    let a_max = minv_hi * (50.0 + load);
+    assert!(close(d.accel_max[0], a_max));
+    assert!(close(d.coulomb_jump[0], 2.0 * 2.0 * minv_hi) && close(d.disturbance_jump[0], 1.5 * minv_hi));
+    // F3 without a law: the error can grow at a_max between samples.
+    let ts2 = 1e-6;
+    assert!(close(row(&r, "F3", "inter-sample", 0).lhs, 0.5 * (a_max + 10.0) * ts2));
+    // A funnel law clamping its command at 100 rad/s², with an observer error of 20: at most 120.
+    inp.laws.funnel = Some(ppsmc::controller::funnel::FunnelParams { accel_limit: [100.0], ..Default::default() });
+    inp.observer.error = [20.0];
+    let r = report(&inp);
+    assert!(close(row(&r, "F3", "inter-sample", 0).lhs, 0.5 * (100.0 + 20.0 + 10.0) * ts2));
+    // A clamp above a_max changes nothing.
+    inp.laws.funnel = Some(ppsmc::controller::funnel::FunnelParams { accel_limit: [1e6], ..Default::default() });
+    let r = report(&inp);
+    assert!(close(row(&r, "F3", "inter-sample", 0).lhs, 0.5 * (a_max + 10.0) * ts2));
+}
+
 fn arm() -> TwoLinkArm<NoDisturbance> {
     TwoLinkArm::new(TwoLinkArmParams::default(), NoDisturbance).unwrap()
 }

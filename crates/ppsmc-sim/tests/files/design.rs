@@ -167,3 +167,20 @@ fn a_run_that_leaves_the_joint_limits_ends_saying_so() {
         ppsmc_sim::Outcome::Diverged { cause: ppsmc_sim::Divergence::OutsideLimits { .. }, .. }
     ));
 }
+
+#[test]
+fn the_enforced_funnel_lies_inside_the_prescribed_one_which_scores_the_runs() {
+    let d = design(&paper(), &QUICK).unwrap();
+    let f = |t: &toml::Table, k: &str| t[k].as_float().unwrap();
+    let (pre, own) = (&d.funnel, &d.enforced);
+    // Same μ0, μ, ε; a faster rate, at most ×4: ε ρ_{a'}(t) ≤ ε ρ_a(t) at every t.
+    for k in ["mu0", "mu"] {
+        assert_eq!(f(pre, k), f(own, k));
+    }
+    assert_eq!(pre["epsilon"], own["epsilon"]);
+    assert!(f(own, "a") >= f(pre, "a") && f(own, "a") <= 4.0 * f(pre, "a"), "{own:?}");
+    assert!(f(own, "a") > f(pre, "a"), "the paper's arm has torque left along the reference for a faster start");
+    // The controller enforces its own; the file scores against the prescribed one.
+    assert_eq!(d.controller["funnel"].as_table().unwrap(), own);
+    assert_eq!(d.document["score"]["funnel"].as_table().unwrap(), pre);
+}
