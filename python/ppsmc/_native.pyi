@@ -132,7 +132,8 @@ class Scenario:
         streamed trace (``[output] trace = "csv"``). Raises ``ScenarioError``."""
     def design(self, *, verify_runs: Optional[int] = None) -> Dict[str, Any]:
         """The controller designed from the file's ``[design]`` statement (``docs/design.md``):
-        ``controller``, ``ladrc``, ``funnel``, ``enforced_funnel``, ``keeps``, ``certificate``,
+        ``controller``, ``ladrc``, ``hardened`` (the hardened paper law with its bounds from the
+        statement), ``funnel``, ``enforced_funnel``, ``keeps``, ``certificate``,
         ``rows``, ``purchases``, ``why``, ``how``, ``warnings``, ``text``, ``scenario`` (this
         scenario with the designed controller) and ``verification`` (``None`` with
         ``verify_runs=0``). Raises ``ScenarioError``."""

@@ -28,6 +28,7 @@ pub(crate) fn design_dict<'py>(
     let out = PyDict::new(py);
     out.set_item("controller", convert::table_to_dict(py, &d.controller)?)?;
     out.set_item("ladrc", convert::table_to_dict(py, &d.ladrc)?)?;
+    out.set_item("hardened", convert::table_to_dict(py, &d.hardened)?)?;
     out.set_item("funnel", convert::table_to_dict(py, &d.funnel)?)?;
     out.set_item("enforced_funnel", convert::table_to_dict(py, &d.enforced)?)?;
     out.set_item("keeps", d.keeps)?;

@@ -17,6 +17,10 @@ def test_design_from_python_is_the_command_line_tools(tmp_path, cli):
     assert any(not r["holds"] for r in d["rows"]) == (not d["keeps"])
     v = {c["controller"]: c for c in d["verification"]}
     assert v["designed"]["runs"] == 4 and v["designed"]["diverged"] == 0
+    assert set(v) == {"designed", "ladrc", "hardened"}
+    # The hardened paper law's bounds come from the statement, and the CLI writes the same table.
+    bounds = d["hardened"]["ppsmc_hardened"]["bounds"]
+    assert d["hardened"]["kind"] == "ppsmc_hardened" and len(bounds["lumped_torque"]) == 2
     # The designed scenario runs and keeps the bound of the file.
     r = d["scenario"].run()
     assert max(r.metrics["max_bound_ratio"]) < 1.0
@@ -25,6 +29,7 @@ def test_design_from_python_is_the_command_line_tools(tmp_path, cli):
     cli("design", SCENARIOS / "design_qb_twodof.toml", "--out", out, "--runs", "0")
     cli = ppsmc.Scenario.load(out / "designed.toml").to_dict()["controller"]
     assert cli == d["controller"]
+    assert ppsmc.Scenario.load(out / "hardened.toml").to_dict()["controller"] == d["hardened"]
 
 
 def test_a_bad_statement_is_a_scenario_error_naming_the_key():

@@ -80,7 +80,8 @@ enum Command {
     /// statement.
     #[command(after_help = "Example:\n  ppsmc design scenarios/paper_printed.toml --out target/design/paper\n  \
                             ppsmc run target/design/paper/designed.toml\n\n\
-                            Writes OUT/designed.toml (the file with the designed [controller]), OUT/verify.toml \
+                            Writes OUT/designed.toml (the file with the designed [controller]), OUT/hardened.toml (the \
+                            hardened paper law with its bounds from the same statement), OUT/verify.toml \
                             (the verification sweep), OUT/design.md (statement, bounds, choices, certificate, \
                             verification). Exit status: 0 designed and verified (violation rate <= 1 %, no \
                             divergence); 1 an error, nothing written; 5 designed, but the verification saw more than \
@@ -200,6 +201,7 @@ fn design(file: &Path, out: Option<PathBuf>, runs: Option<usize>) -> Result<u8, 
     let out = out.unwrap_or_else(|| PathBuf::from("target/design").join(sanitize(s.name())));
     let designed = d.scenario_toml().map_err(|e| e.to_string())?;
     let sweep = d.sweep_toml().map_err(|e| e.to_string())?;
+    let hardened = d.hardened_toml().map_err(|e| e.to_string())?;
     let mut text = format!("# Design of `{}` ({})\n\n{d}", s.name(), file.display());
     println!("{d}");
     let mut code = 0;
@@ -214,11 +216,13 @@ fn design(file: &Path, out: Option<PathBuf>, runs: Option<usize>) -> Result<u8, 
         }
     }
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    for (name, body) in [("designed.toml", designed), ("verify.toml", sweep), ("design.md", text)] {
+    for (name, body) in
+        [("designed.toml", designed), ("hardened.toml", hardened), ("verify.toml", sweep), ("design.md", text)]
+    {
         let p = out.join(name);
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    println!("written: {}/designed.toml, verify.toml, design.md", out.display());
+    println!("written: {}/designed.toml, hardened.toml, verify.toml, design.md", out.display());
     Ok(code)
 }
 

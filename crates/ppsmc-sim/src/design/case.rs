@@ -29,6 +29,9 @@ pub(crate) struct Case<const N: usize> {
     pub truth: Option<InertiaBox<N>>,
     /// Entrywise bounds of `M`, `M⁻¹` over the family (URDF chains).
     pub inertia_bounds: Option<InertiaBounds<N>>,
+    /// `[λ_lo, λ_hi]`: the range of the eigenvalues of `M0(q)⁻¹ M(q)` over the box and the
+    /// family (`λ_lo ≤ 1 ≤ λ_hi`), for the hardened paper law's bounds.
+    pub inertia_ratio: [f64; 2],
     pub grid: ConfigGrid<N>,
     pub reference: ReferenceBounds<N>,
     pub loads: LoadBounds<N>,
@@ -184,6 +187,23 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
     loads.disturbance_step = st.disturbance;
     let model = model_table(None);
     let nominal = crate::scenario::build::nominal_inertia::<2>(spec, &model)?;
+    // The eigenvalues of M0⁻¹M at the family's corners (M is affine in the inertia scale and the
+    // payload mass, so its extreme ratios are at the corners), on the q₂ grid.
+    let (mut lo, mut hi) = (1.0f64, 1.0f64);
+    for scale in st.inertia_scale {
+        for mass in st.payload_mass {
+            let member = s
+                .with("plant.inertia_error", (1.0 + arm.inertia_error) * scale - 1.0)?
+                .replacing("plant.payload", toml::Value::Table(payload_table(mass)))?;
+            let p = member.two_link_arm().ok_or_else(|| ScenarioError::invalid("plant", "internal: two-link arm"))?;
+            for k in 0..=720 {
+                let q = [0.0, -pi + k as f64 * pi / 360.0];
+                let [a, b] = ratio_2x2(&ppsmc::model::InertiaModel::inertia(&nominal, &q), &p.true_inertia(&q));
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+    }
     let truth: InertiaBox<2> = InertiaFn(Box::new(move |q: &[f64; 2]| plant.true_inertia(q)));
     Ok(Case {
         statement: st,
@@ -191,6 +211,7 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
         model,
         truth: Some(truth),
         inertia_bounds: None,
+        inertia_ratio: [lo, hi],
         grid: ConfigGrid::tensor([(0.0, 0.0), (-pi, pi)], [1, 721]),
         reference,
         loads,
@@ -206,6 +227,16 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
         outside,
         warnings: Vec::new(),
     })
+}
+
+/// The eigenvalues `[λ_lo, λ_hi]` of `M0⁻¹ M` for 2 × 2 SPD matrices (roots of
+/// `det(M − λ M0) = 0`).
+fn ratio_2x2(m0: &Matrix<f64, 2>, m: &Matrix<f64, 2>) -> [f64; 2] {
+    let a = m0[0][0] * m0[1][1] - m0[0][1] * m0[1][0];
+    let b = m[0][0] * m0[1][1] + m[1][1] * m0[0][0] - 2.0 * m[0][1] * m0[0][1];
+    let c = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let disc = (b * b - 4.0 * a * c).max(0.0).sqrt();
+    [(b - disc) / (2.0 * a), (b + disc) / (2.0 * a)]
 }
 
 /// `[controller.model]`: the plant's own model, with the rotor inertia the plant states.
@@ -330,6 +361,7 @@ where
         model,
         truth: None,
         inertia_bounds: Some(InertiaBounds { max_abs: cb.max_abs, inverse_max_abs: cb.inverse_max_abs }),
+        inertia_ratio: [cb.ratio_min.min(1.0), cb.ratio_max.max(1.0)],
         grid: ConfigGrid(grid),
         reference,
         loads,

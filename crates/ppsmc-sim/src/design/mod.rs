@@ -21,6 +21,7 @@
 //! the Monte Carlo.
 
 mod case;
+mod hardened;
 pub mod rule;
 pub mod statement;
 mod verify;
@@ -85,6 +86,9 @@ pub struct Design {
     pub controller: Table,
     /// The `[controller]` table of the LADRC designed from the same statement.
     pub ladrc: Table,
+    /// The `[controller]` table of the hardened paper law (kind `ppsmc_hardened`) with its plant
+    /// bounds derived from the same statement (`docs/design.md` §3.5).
+    pub hardened: Table,
     /// The prescribed funnel (`[score] funnel`, Table 2 by default), as a table.
     pub funnel: Table,
     /// The funnel the controller enforces (inside the prescribed one), as a table.
@@ -382,6 +386,17 @@ where
     ladrc.insert("kind".into(), "ladrc".into());
     ladrc.insert("model".into(), Value::Table(case.model.clone()));
     ladrc.insert("ladrc".into(), value(&choice.ladrc, "controller.ladrc")?);
+    let hardened = hardened::table(&case, &rep.derived, &prescribed_t)?;
+    if let Some(Value::Table(h)) = hardened.get("ppsmc_hardened") {
+        why.push(format!(
+            "hardened paper law (contender `hardened`): its stated bounds from the case (§3.5): {}",
+            toml::to_string(h.get("bounds").unwrap_or(&Value::Table(Table::new())))
+                .unwrap_or_default()
+                .lines()
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
+    }
     let mut document = s.document().clone();
     document.insert("controller".into(), Value::Table(controller.clone()));
     // The runs are scored against the prescribed funnel, whatever the controller enforces.
@@ -397,7 +412,12 @@ where
         absolutise(p, b);
     }
     let st = &case.statement;
-    let sweep = verify::sweep_document(spec, &case, &document, &controller, &ladrc)?;
+    let sweep = verify::sweep_document(
+        spec,
+        &case,
+        &document,
+        &[("designed", &controller), ("ladrc", &ladrc), ("hardened", &hardened)],
+    )?;
     let statement = statement_lines(st);
     let binding = rep
         .binding()
@@ -405,6 +425,7 @@ where
     Ok(Design {
         controller,
         ladrc,
+        hardened,
         funnel: prescribed_t,
         enforced: funnel_t,
         keeps,
@@ -472,13 +493,20 @@ impl Design {
         toml::to_string(&self.document).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
     }
 
+    /// The file with the hardened paper law as its controller, as TOML.
+    pub fn hardened_toml(&self) -> Result<String, ScenarioError> {
+        let mut doc = self.document.clone();
+        doc.insert("controller".into(), Value::Table(self.hardened.clone()));
+        toml::to_string(&doc).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
+    }
+
     /// The verification sweep, as TOML (`ppsmc sweep` runs it).
     pub fn sweep_toml(&self) -> Result<String, ScenarioError> {
         toml::to_string(&self.sweep).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
     }
 
     /// Runs the verification Monte Carlo (`runs`: the statement's unless given): the designed
-    /// law first, then the LADRC.
+    /// law first, then the LADRC, then the hardened paper law.
     ///
     /// ```
     /// # use ppsmc_sim::design::{DesignOptions, design};
@@ -487,6 +515,7 @@ impl Design {
     /// let v = design(&s, &DesignOptions { search: false })?.verify(Some(2))?;
     /// assert_eq!(v.controllers[0].controller, "designed");
     /// assert_eq!(v.controllers[1].controller, "ladrc");
+    /// assert_eq!(v.controllers[2].controller, "hardened");
     /// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
     /// ```
     pub fn verify(&self, runs: Option<usize>) -> Result<Verification, ScenarioError> {

@@ -12,7 +12,7 @@ use toml::{Table, Value};
 /// What the verification measured, per contender.
 #[derive(Clone, Debug)]
 pub struct Verification {
-    /// The designed law first, then the LADRC.
+    /// The designed law first, then the LADRC, then the hardened paper law.
     pub controllers: Vec<Summary>,
     /// Runs per contender.
     pub runs: usize,
@@ -36,13 +36,12 @@ fn floats(x: &[f64]) -> Value {
 pub const DRAW_FLOOR: f64 = 1.0 / 3.0;
 
 /// The sweep document: the designed file with the family written out at its bounds, the
-/// draws over it, the faults, and the two contenders.
+/// draws over it, the faults, and the contenders.
 pub(crate) fn sweep_document<const N: usize>(
     spec: &Spec<N>,
     case: &Case<N>,
     document: &Table,
-    controller: &Table,
-    ladrc: &Table,
+    contenders: &[(&str, &Table)],
 ) -> Result<Table, ScenarioError> {
     let st = &case.statement;
     let mut doc = document.clone();
@@ -203,7 +202,7 @@ pub(crate) fn sweep_document<const N: usize>(
     sweep.insert("runs".into(), Value::Integer(st.runs as i64));
     sweep.insert("seed".into(), Value::Integer(st.seed as i64));
     sweep.insert("params".into(), Value::Table(params));
-    sweep.insert("contender".into(), Value::Array(vec![contender("designed", controller), contender("ladrc", ladrc)]));
+    sweep.insert("contender".into(), Value::Array(contenders.iter().map(|(n, c)| contender(n, c)).collect()));
     doc.insert("sweep".into(), Value::Table(sweep));
     Ok(doc)
 }

@@ -232,6 +232,104 @@ where
 
 type FunnelParts<const N: usize> = (DynModel<N>, DynObserver<N>, DynFunnel<N>, Option<PpfParams<f64, N>>);
 
+/// `[controller.ppsmc_hardened]`: what is stated about the plant (`ppsmc::robust::PlantBounds`),
+/// the regime the `b̂` box is sized for, the position sensor the gate is set for, and the
+/// configurations the bounds are maximised over (the centre and Halton points of a box).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
+struct HardenedSpec<const N: usize> {
+    bounds: ppsmc::robust::PlantBounds<f64, N>,
+    #[serde(default = "saturated")]
+    regime: ppsmc::robust::Regime<f64, N>,
+    #[serde(default = "zeros", with = "ppsmc::serde_arrays")]
+    resolution: [f64; N],
+    #[serde(default = "zeros", with = "ppsmc::serde_arrays")]
+    noise_std: [f64; N],
+    #[serde(default = "yes")]
+    start_at_bound: bool,
+    #[serde(default)]
+    input_delay: u8,
+    #[serde(default = "minus_pi", with = "ppsmc::serde_arrays")]
+    lower: [f64; N],
+    #[serde(default = "plus_pi", with = "ppsmc::serde_arrays")]
+    upper: [f64; N],
+    #[serde(default = "samples")]
+    samples: usize,
+}
+
+fn saturated<const N: usize>() -> ppsmc::robust::Regime<f64, N> {
+    ppsmc::robust::Regime::Saturated
+}
+fn zeros<const N: usize>() -> [f64; N] {
+    [0.0; N]
+}
+fn yes() -> bool {
+    true
+}
+fn minus_pi<const N: usize>() -> [f64; N] {
+    [-core::f64::consts::PI; N]
+}
+fn plus_pi<const N: usize>() -> [f64; N] {
+    [core::f64::consts::PI; N]
+}
+fn samples() -> usize {
+    HARDENED_SAMPLES
+}
+
+/// Configurations the hardened law's bounds are maximised over by default.
+const HARDENED_SAMPLES: usize = 512;
+/// At most this many configurations (each costs a Cholesky and `2N` model evaluations).
+const HARDENED_SAMPLES_MAX: usize = 100_000;
+
+impl<const N: usize> HardenedSpec<N> {
+    /// The box's centre and `samples − 1` Halton points of it.
+    fn configurations(&self, path: &str) -> Result<Vec<[f64; N]>, ScenarioError> {
+        for i in 0..N {
+            let (lo, hi) = (self.lower[i], self.upper[i]);
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(ScenarioError::invalid(
+                    format!("{}[{i}]", join(path, "lower")),
+                    format!("lower = {lo}, upper = {hi}: finite with lower <= upper"),
+                ));
+            }
+        }
+        if !(1..=HARDENED_SAMPLES_MAX).contains(&self.samples) {
+            return Err(ScenarioError::invalid(
+                join(path, "samples"),
+                format!("{}: 1 ..= {HARDENED_SAMPLES_MAX}", self.samples),
+            ));
+        }
+        let mut v = vec![core::array::from_fn(|i| 0.5 * (self.lower[i] + self.upper[i]))];
+        for k in 1..self.samples as u64 {
+            let h: [f64; N] = ppsmc_dynamics::bounds::halton_point(k);
+            v.push(core::array::from_fn(|i| self.lower[i] + h[i] * (self.upper[i] - self.lower[i])));
+        }
+        Ok(v)
+    }
+}
+
+fn hardened_fields() -> Vec<FieldDoc> {
+    vec![
+        f(
+            "bounds",
+            "required",
+            "the stated plant: `v_max` (rad/s, > 0), `inertia_ratio` [λ_lo ≤ 1 ≤ λ_hi] of M0⁻¹M, `inertia_rate_error` (kg·m²/s, ≥ 0), `lumped_torque` n̄, `lumped_torque_rate` ṅ0, `lumped_torque_slope` s (≥ 0, per joint; docs/funnel_control.md §5)",
+        ),
+        f(
+            "regime",
+            "\"saturated\"",
+            "what the b̂ box is sized for: `\"saturated\"` or `{ operational = { accel = [..] } }` (rad/s², > 0)",
+        ),
+        f("resolution", "[0.0; N]", "encoder resolution the gate is set for (rad, ≥ 0)"),
+        f("noise_std", "[0.0; N]", "position noise σ the gate is set for (rad, ≥ 0)"),
+        f("start_at_bound", "true", "start the adaptation at the bound, b̂(0) = (G, 0, 0)"),
+        f("input_delay", "0", "samples between a command and the drive applying it (≤ 8)"),
+        f("lower", "[-π; N]", "lower corner of the configurations the bounds are maximised over (rad)"),
+        f("upper", "[π; N]", "upper corner (rad, ≥ lower)"),
+        f("samples", "512", "configurations: the box's centre and Halton points (1 ..= 100000)"),
+    ]
+}
+
 /// Every built-in controller kind (for `N` joints).
 pub(crate) fn controllers<const N: usize>() -> Vec<ControllerKind<N>>
 where
@@ -255,6 +353,54 @@ where
                 },
             },
             keys: &["model", "velocity", "observer", "funnel", "surface", "reaching", "robust"],
+            laws: no_laws,
+        },
+        ControllerKind {
+            kind: Kind {
+                name: "ppsmc_hardened",
+                about: "the paper's law hardened (docs/funnel_control.md §5): ASMDO bounds, anti-windup and the plausibility gate derived from the stated plant bounds of [controller.ppsmc_hardened]; `ppsmc design` writes them",
+                fields: hardened_fields,
+                build: |t, path, cx| {
+                    let m = model_of(table_at(t, "model", path)?, &join(path, "model"), cx)?;
+                    let opath = join(path, "observer");
+                    let empty = Table::new();
+                    let ot = table_at(t, "observer", path)?.unwrap_or(&empty);
+                    let okind = kind_of(ot, &opath, "asmdo")?;
+                    if okind != "asmdo" {
+                        return Err(ScenarioError::invalid(
+                            join(&opath, "kind"),
+                            format!("`ppsmc_hardened` hardens the ASMDO: the observer must be `asmdo`, not `{okind}`"),
+                        ));
+                    }
+                    let op = asmdo_params(ot, &opath, "smoothed")?;
+                    let hpath = join(path, "ppsmc_hardened");
+                    let ht = table_at(t, "ppsmc_hardened", path)?.ok_or_else(|| {
+                        ScenarioError::invalid(
+                            &hpath,
+                            "required: the stated plant bounds (`bounds = { v_max, inertia_ratio, lumped_torque, .. }`); \
+                             `ppsmc design` writes them from a [design] statement",
+                        )
+                    })?;
+                    let h: HardenedSpec<N> = de_at(Value::Table(ht.clone()), &hpath)?;
+                    let configs = h.configurations(&hpath)?;
+                    let drive = cx.spec.drive();
+                    let sensor = ppsmc::robust::Sensor { resolution: h.resolution, noise_std: h.noise_std };
+                    let (mut hardening, gate) =
+                        ppsmc::robust::harden(&op, &drive, &m, configs, &h.bounds, &h.regime, &sensor)
+                            .map_err(|e| param(&hpath, e))?;
+                    hardening.start_at_bound = h.start_at_bound;
+                    hardening.input_delay = h.input_delay;
+                    let o = Asmdo::<f64, N>::hardened(op, cx.spec.sim.ts, hardening).map_err(|e| param(&opath, e))?;
+                    let (f, fp) = funnel(table_at(t, "funnel", path)?, &join(path, "funnel"), cx)?;
+                    let s = surface(table_at(t, "surface", path)?, &join(path, "surface"), cx)?;
+                    let r = reaching(table_at(t, "reaching", path)?, &join(path, "reaching"), cx)?;
+                    let rob = robust(t.get("robust"), &join(path, "robust"))?;
+                    let law = Ppsmc::new(m.clone(), o, f, s, r, rob, drive).map_err(|e| ppsmc_err(path, e))?;
+                    let c = ppsmc::robust::Gated::new(law, gate).map_err(|e| param(&hpath, e))?;
+                    Ok((DynController::of(c), m, fp))
+                },
+            },
+            keys: &["model", "velocity", "observer", "funnel", "surface", "reaching", "robust", "ppsmc_hardened"],
             laws: no_laws,
         },
         ControllerKind {
@@ -548,6 +694,24 @@ fn no_parameters(t: &Table, path: &str, what: &str) -> Result<(), ScenarioError>
     }
 }
 
+/// The ASMDO's parameters of an `asmdo` observer table: its `preset` (`default` when absent)
+/// overridden by the table's other keys.
+fn asmdo_params(t: &Table, path: &str, default: &str) -> Result<AsmdoParams<f64>, ScenarioError> {
+    let preset: String = field(t, "preset", path)?.unwrap_or_else(|| default.into());
+    let base = match preset.as_str() {
+        "reproduction" => AsmdoParams::default(),
+        "literal" => AsmdoParams::paper_literal(),
+        "smoothed" => AsmdoParams::smoothed(),
+        other => {
+            return Err(ScenarioError::invalid(
+                join(path, "preset"),
+                format!("unknown preset `{other}`, expected one of `reproduction`, `literal`, `smoothed`"),
+            ));
+        }
+    };
+    resolve(&base, &without(t, &["kind", "preset"]), path)
+}
+
 /// `[controller.observer]` kinds.
 pub(crate) fn observers<const N: usize>() -> Vec<Kind<ObserverFn<N>>> {
     vec![
@@ -578,19 +742,7 @@ pub(crate) fn observers<const N: usize>() -> Vec<Kind<ObserverFn<N>>> {
                 v
             },
             build: |t, path, cx, _| {
-                let preset: String = field(t, "preset", path)?.unwrap_or_else(|| "reproduction".into());
-                let base = match preset.as_str() {
-                    "reproduction" => AsmdoParams::default(),
-                    "literal" => AsmdoParams::paper_literal(),
-                    "smoothed" => AsmdoParams::smoothed(),
-                    other => {
-                        return Err(ScenarioError::invalid(
-                            join(path, "preset"),
-                            format!("unknown preset `{other}`, expected one of `reproduction`, `literal`, `smoothed`"),
-                        ));
-                    }
-                };
-                let p = resolve(&base, &without(t, &["kind", "preset"]), path)?;
+                let p = asmdo_params(t, path, "reproduction")?;
                 Ok(DynObserver::new(Asmdo::<f64, N>::new(p, cx.spec.sim.ts).map_err(|e| param(path, e))?))
             },
         },

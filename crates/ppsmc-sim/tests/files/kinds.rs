@@ -59,6 +59,13 @@ fn doc_with(path: &str, kind: &str) -> String {
             format!("[plant]\nkind = \"dual_motor\"\n[plant.load]\n{load}[controller]\nkind = \"dual_motor\"\n")
         }
         "controller" if kind == "dual_motor" => dual.to_string(),
+        "controller" if kind == "ppsmc_hardened" => {
+            "[controller]\nkind = \"ppsmc_hardened\"\n[controller.ppsmc_hardened]\n\
+             bounds = { v_max = [4.0, 4.0], inertia_ratio = [0.9, 1.1], inertia_rate_error = 0.0, \
+             lumped_torque = [35.0, 21.5], lumped_torque_rate = [46.7, 14.9], lumped_torque_slope = [4.2, 3.4] }\n\
+             samples = 8\n"
+                .to_string()
+        }
         "controller" => format!("[controller]\nkind = \"{kind}\"\n"),
         "controller.anti_backlash" => format!("{dual}[controller.anti_backlash]\nkind = \"{kind}\"\n"),
         "controller.model" if kind == "urdf" => {

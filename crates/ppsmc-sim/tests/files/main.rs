@@ -2,6 +2,7 @@
 
 mod design;
 mod erased;
+mod hardened;
 mod kinds;
 mod scenario_files;
 mod sweep;

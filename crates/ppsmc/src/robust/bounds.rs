@@ -259,8 +259,20 @@ fn minv_bound<T: Real, const N: usize>(minv: &Matrix<T, N>, kappa: T, x: &[T; N]
     core::array::from_fn(|i| nominal[i] + kappa * minv[i][i].sqrt() * q)
 }
 
-/// `D_jk = Σ_l |∂M0_jk/∂q_l| v_l` at `q` (central differences).
-fn inertia_rate_bound<T: Real, const N: usize, M: InertiaModel<T, N>>(
+/// `D_jk = Σ_l |∂M0_jk/∂q_l| v_l ≥ |Ṁ0_jk|` at `q` for `|q̇_l| ≤ v_l` (central differences of
+/// the model; the `D` of the module docs).
+///
+/// ```
+/// use ppsmc::model::two_link::TwoLink;
+/// use ppsmc::robust::bounds::inertia_rate_bound;
+///
+/// // M0 of the two-link arm depends on q2 only: the column of q1 contributes nothing.
+/// let d = inertia_rate_bound(&TwoLink::<f64>::paper(), &[0.0, 1.0], &[1.0, 0.0]);
+/// assert!(d.iter().flatten().all(|x| x.abs() < 1e-9));
+/// let d = inertia_rate_bound(&TwoLink::<f64>::paper(), &[0.0, 1.0], &[0.0, 1.0]);
+/// assert!(d[0][0] > 0.0);
+/// ```
+pub fn inertia_rate_bound<T: Real, const N: usize, M: InertiaModel<T, N>>(
     model: &M,
     q: &[T; N],
     v: &[T; N],

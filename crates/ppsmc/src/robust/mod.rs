@@ -50,11 +50,11 @@ pub use crate::observer::AsmdoBounds;
 pub use bounds::{DerivedBounds, PlantBounds, Regime};
 pub use gate::{GateParams, Gated, GatedTelemetry};
 
-use crate::controller::{PaperConfig, PaperController, Ppsmc};
+use crate::controller::{Drive, PaperConfig, PaperController, Ppsmc};
 use crate::error::ParamError;
 use crate::math::{Real, Switching};
 use crate::model::InertiaModel;
-use crate::observer::{Asmdo, Hardening};
+use crate::observer::{Asmdo, AsmdoParams, Hardening};
 use crate::performance::ExponentialPpf;
 use crate::reaching::FastTsmReachingLaw;
 use crate::surface::NftsmSurface;
@@ -105,37 +105,85 @@ impl<T: Real, const N: usize> RobustConfig<T, N> {
         M: InertiaModel<T, N>,
         I: IntoIterator<Item = [T; N]>,
     {
-        let d = plant.derive(model, configurations, &paper.drive, regime)?;
-        let tiny = T::min_positive_value();
-        // With a boundary layer η the discrete δ_γ integrator e_{k+1} = (1 − Ts·gain/η) e_k near 0
-        // is stable for Ts·gain/η < 2 (docs/derivations.md §2.2): the gain G + c is capped where it
-        // still contracts by 0.9 per sample, Ts·gain/η ≤ 1.9.
-        let cap = match paper.observer.switching {
-            Switching::BoundaryLayer(eta) => T::c(1.9) * eta / paper.drive.ts - paper.observer.c,
-            _ => T::infinity(),
-        };
-        let g = d.phi_dot_max.map(|v| v.min(cap).max(tiny));
-        let bounds = AsmdoBounds::new(d.phi_max.map(|v| v.max(tiny)), g, plant.v_max)?;
-        let gate = GateParams::differenced_encoder(
-            d.accel_max.map(|v| v.max(tiny)),
-            plant.v_max,
-            sensor.resolution,
-            sensor.noise_std,
-            paper.drive.ts,
-        );
-        gate.validate()?;
-        Ok(Self {
-            paper,
-            hardening: Hardening {
-                bounds: Some(bounds),
-                anti_windup: true,
-                restart_after_gap: true,
-                start_at_bound: false,
-                input_delay: 0,
-            },
-            gate,
-        })
+        let (hardening, gate) = harden(&paper.observer, &paper.drive, model, configurations, plant, regime, sensor)?;
+        Ok(Self { paper, hardening, gate })
     }
+}
+
+/// The observer's hardening and the gate of the robust profile ([`RobustConfig::derive`]) for the
+/// observer parameters `observer` on `drive`: the bounds of [`PlantBounds::derive`] over
+/// `configurations`, the gain capped at `1.9 η/Ts − c` for a boundary-layer observer, anti-windup
+/// and the restart after a gap on, `start_at_bound` off and no input delay (set them on the
+/// result). The one derivation behind both the Rust profile and the scenario kind
+/// `ppsmc_hardened`, whose parts come from a file.
+///
+/// ```
+/// use ppsmc::prelude::*;
+/// use ppsmc::model::two_link::TwoLink;
+/// use ppsmc::robust::{self, PlantBounds, Regime, Sensor};
+///
+/// let plant = PlantBounds {
+///     v_max: [4.0; 2],
+///     inertia_ratio: [0.85, 1.15],
+///     inertia_rate_error: 0.0,
+///     lumped_torque: [35.0, 21.5],
+///     lumped_torque_rate: [46.7, 14.9],
+///     lumped_torque_slope: [4.2, 3.4],
+/// };
+/// let grid = (0..360).map(|k| [0.0, k as f64 * core::f64::consts::PI / 180.0]);
+/// let sensor = Sensor { resolution: [6e-6; 2], noise_std: [0.0; 2] };
+/// let drive = PaperConfig::<f64, 2>::default().drive;
+/// let p = AsmdoParams::<f64>::smoothed();
+/// let (h, gate) = robust::harden(&p, &drive, &TwoLink::<f64>::paper(), grid, &plant,
+///                                &Regime::Operational { accel: [100.0; 2] }, &sensor)?;
+/// // The gain is capped where the discrete boundary-layer integrator still contracts.
+/// let ppsmc::math::Switching::BoundaryLayer(eta) = p.switching else { unreachable!() };
+/// let cap = 1.9 * eta / drive.ts - p.c;
+/// assert!(h.bounds.unwrap().phi_dot_max.iter().all(|g| *g <= cap * (1.0 + 1e-12)));
+/// assert!(h.anti_windup && gate.accel_max.iter().all(|a| *a > 0.0));
+/// # Ok::<(), ppsmc::ParamError>(())
+/// ```
+pub fn harden<T, const N: usize, M, I>(
+    observer: &AsmdoParams<T>,
+    drive: &Drive<T, N>,
+    model: &M,
+    configurations: I,
+    plant: &PlantBounds<T, N>,
+    regime: &Regime<T, N>,
+    sensor: &Sensor<T, N>,
+) -> Result<(Hardening<T, N>, GateParams<T, N>), ParamError>
+where
+    T: Real,
+    M: InertiaModel<T, N>,
+    I: IntoIterator<Item = [T; N]>,
+{
+    let d = plant.derive(model, configurations, drive, regime)?;
+    let tiny = T::min_positive_value();
+    // With a boundary layer η the discrete δ_γ integrator e_{k+1} = (1 − Ts·gain/η) e_k near 0
+    // is stable for Ts·gain/η < 2 (docs/derivations.md §2.2): the gain G + c is capped where it
+    // still contracts by 0.9 per sample, Ts·gain/η ≤ 1.9.
+    let cap = match observer.switching {
+        Switching::BoundaryLayer(eta) => T::c(1.9) * eta / drive.ts - observer.c,
+        _ => T::infinity(),
+    };
+    let g = d.phi_dot_max.map(|v| v.min(cap).max(tiny));
+    let bounds = AsmdoBounds::new(d.phi_max.map(|v| v.max(tiny)), g, plant.v_max)?;
+    let gate = GateParams::differenced_encoder(
+        d.accel_max.map(|v| v.max(tiny)),
+        plant.v_max,
+        sensor.resolution,
+        sensor.noise_std,
+        drive.ts,
+    );
+    gate.validate()?;
+    let hardening = Hardening {
+        bounds: Some(bounds),
+        anti_windup: true,
+        restart_after_gap: true,
+        start_at_bound: false,
+        input_delay: 0,
+    };
+    Ok((hardening, gate))
 }
 
 /// The hardened paper controller: the paper's law with the hardened ASMDO, behind the gate.
