@@ -63,7 +63,8 @@ enum Command {
     Check {
         /// The scenario file (TOML).
         file: PathBuf,
-        /// Prints the feasibility report of a two-link-arm scenario (F0–F6).
+        /// Prints the feasibility report (F0–F6): of the file's controller on the two-link arm, of the
+        /// designed law on any other plant (URDF chains, dual-motor joints).
         #[arg(long)]
         feasibility: bool,
         /// The bound on |q̇| the loads are evaluated at (rad/s).
@@ -257,10 +258,11 @@ fn dispatch(c: Command) -> Result<u8, String> {
                 return Err(format!("{}{more}", all.join("\nerror: ")));
             }
             let s = Scenario::load(&file).map_err(|e| e.to_string())?;
-            // A URDF robot: the bounds over its [design] statement, as the design reads them; what
-            // its file leaves out (placeholder limits, no rotor inertia) as warnings.
-            let urdf = s.two_link_arm().is_none() && s.coordinates() == s.joints();
-            let design = if urdf {
+            // A URDF robot or dual-motor joints: the bounds over its [design] statement, as the
+            // design reads them; what its file leaves out (placeholder limits, no rotor inertia)
+            // as warnings. The paper's rigid arm has its own report.
+            let paper_arm = s.two_link_arm().is_some() && s.coordinates() == s.joints();
+            let design = if !paper_arm {
                 Some(ppsmc_sim::design::design(&s, &ppsmc_sim::design::DesignOptions { search: false }))
             } else {
                 None

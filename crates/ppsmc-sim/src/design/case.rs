@@ -44,6 +44,9 @@ pub(crate) struct Case<const N: usize> {
     pub outside: Vec<(usize, f64, String)>,
     /// Warnings about the file (placeholder efforts, missing rotor inertia).
     pub warnings: Vec<String>,
+    /// Dual-motor joints: the file's `[controller.anti_backlash]` table (the designed laws run
+    /// on both motor groups of a `dual_motor` controller with it); `None` for rigid joints.
+    pub anti_backlash: Option<toml::Table>,
 }
 
 impl<const N: usize> Case<N> {
@@ -226,6 +229,7 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
         ],
         outside,
         warnings: Vec::new(),
+        anti_backlash: None,
     })
 }
 
@@ -382,5 +386,165 @@ where
         ],
         outside,
         warnings,
+        anti_backlash: None,
     })
+}
+
+/// The same file with its load as a rigid plant (`[plant] = [plant.load]`) and no controller:
+/// the scenario the load's bounds are computed on.
+pub(crate) fn load_scenario<const N: usize>(s: &Scenario, spec: &Spec<N>) -> Result<Scenario, ScenarioError> {
+    let mut doc = s.document().clone();
+    let load = doc
+        .get("plant")
+        .and_then(|p| p.get("load"))
+        .and_then(|l| l.as_table())
+        .cloned()
+        .ok_or_else(|| ScenarioError::invalid("plant.load", "missing: a dual-motor plant needs its load"))?;
+    doc.insert("plant".into(), toml::Value::Table(load));
+    doc.remove("controller");
+    Scenario::from_value(&doc, &spec.context.base_dir, &crate::scenario::Registry::new())
+}
+
+/// Dual-motor joints (`docs/design.md` §2.1): the plant one motor group's controller sees, from
+/// the load's case `load` (its bounds over the stated family). Per joint, the group sees its
+/// motor inertia `J` (joint side) plus a share `s ∈ [0, 1]` of the load: `s = 0` with its pinion
+/// in the backlash gap, `s = 1` carrying the whole load. So
+///
+/// ```text
+/// max|M_ij|     = J_i δ_ij + max|M_load,ij|              (s = 1)
+/// max|M⁻¹_ij|   ≤ 1/√(J_i J_j)                           ((J + sM)⁻¹ ≤ J⁻¹, |A_ij| ≤ √(A_ii A_jj))
+/// M0⁻¹M ratios  ∈ [λ_min(M0'⁻¹ J), λ_max(M0'⁻¹(J + λ_hi M0_load))]
+/// ```
+///
+/// with `M0'` the controller's own model (the load reflected through its gear train, share ½ by
+/// default), `λ_hi` the load family's upper ratio. The other group's torque reaches it through the
+/// load: the anti-backlash preload target `τ_p` is a disturbance and a step (at a mode switch), the
+/// motor's damping a viscous friction. The larger `J` of the two groups bounds `M`, the smaller
+/// `M⁻¹`.
+pub(crate) fn dual_motor<const N: usize>(spec: &Spec<N>, load: Case<N>) -> Result<Case<N>, ScenarioError>
+where
+    crate::scenario::Count<N>: crate::scenario::Counted<N>,
+{
+    use crate::scenario::PlantN;
+    use crate::scenario::build::{Side, dual_parts, nominal_inertia_of};
+    let PlantN::DualMotor { gears, .. } = &spec.plant else {
+        return Err(ScenarioError::invalid("plant.kind", "internal: not dual-motor joints"));
+    };
+    let j_p: [f64; N] = core::array::from_fn(|i| gears.primary[i].motor_inertia());
+    let j_a: [f64; N] = core::array::from_fn(|i| gears.auxiliary[i].motor_inertia());
+    let j_lo: [f64; N] = core::array::from_fn(|i| j_p[i].min(j_a[i]));
+    let j_hi: [f64; N] = core::array::from_fn(|i| j_p[i].max(j_a[i]));
+    let damping: [f64; N] =
+        core::array::from_fn(|i| gears.primary[i].motor_damping.max(gears.auxiliary[i].motor_damping));
+    let parts = dual_parts(spec)?;
+    let preload =
+        parts.preload_target.unwrap_or(core::array::from_fn(|i| DEFAULT_PRELOAD_SHARE * spec.torque_limit[i]));
+    let seen = nominal_inertia_of::<N>(spec, &load.model, Some(Side::Primary))?;
+    // max |M_load,ij| over the family: the case's entrywise bound, else its pointwise truth.
+    let load_abs: Matrix<f64, N> = match (&load.inertia_bounds, &load.truth) {
+        (Some(b), _) => b.max_abs,
+        (None, Some(t)) => {
+            let mut m = [[0.0; N]; N];
+            for q in &load.grid.0 {
+                let x = ppsmc::InertiaModel::inertia(t, q);
+                for i in 0..N {
+                    for k in 0..N {
+                        m[i][k] = f64::max(m[i][k], x[i][k].abs());
+                    }
+                }
+            }
+            m
+        }
+        (None, None) => return Err(ScenarioError::invalid("plant.load", "internal: no inertia bound of the load")),
+    };
+    let max_abs =
+        core::array::from_fn(|i| core::array::from_fn(|k| load_abs[i][k] + if i == k { j_hi[i] } else { 0.0 }));
+    let inverse_max_abs = core::array::from_fn(|i| core::array::from_fn(|k| 1.0 / (j_lo[i] * j_lo[k]).sqrt()));
+    let (mut lo, mut hi) = (1.0f64, 1.0f64);
+    let lambda_hi = load.inertia_ratio[1];
+    for q in &load.grid.0 {
+        let m0s = ppsmc::InertiaModel::inertia(&seen, q);
+        let m0l = ppsmc::InertiaModel::inertia(&load.nominal, q);
+        let gap: Matrix<f64, N> =
+            core::array::from_fn(|i| core::array::from_fn(|k| if i == k { j_lo[i] } else { 0.0 }));
+        let full: Matrix<f64, N> = core::array::from_fn(|i| {
+            core::array::from_fn(|k| lambda_hi * m0l[i][k] + if i == k { j_hi[i] } else { 0.0 })
+        });
+        if let (Some(a), Some(b)) = (generalized_eigenvalues(&m0s, &gap), generalized_eigenvalues(&m0s, &full)) {
+            lo = lo.min(a[0]);
+            hi = hi.max(b[N - 1]);
+        }
+    }
+    let mut loads = load.loads;
+    for i in 0..N {
+        loads.friction[i].viscous += damping[i];
+        loads.disturbance[i] += preload[i];
+        loads.disturbance_step[i] += preload[i];
+    }
+    let mut how = load.how.clone();
+    how.push(format!(
+        "dual-motor joints: each motor group sees J + s·M_load, s ∈ [0, 1] (pinion in the gap … carrying the whole load), \
+         J = {:?} kg·m² (joint side): max|M_ij| = J_i δ_ij + max|M_load,ij|, max|M⁻¹_ij| ≤ 1/√(J_i J_j); \
+         the ratios of M0'⁻¹M ∈ [{lo:.4}, {hi:.4}] on the grid (M0' the controller's reflected model)",
+        j_lo
+    ));
+    how.push(format!(
+        "dual-motor joints: the other group's torque through the load: the preload target τ_p = {preload:?} N·m \
+         as a disturbance and a step; the motor damping {damping:?} N·m·s/rad as viscous friction"
+    ));
+    let mut statement = load.statement;
+    statement.velocity = loads.velocity_max;
+    let anti_backlash = spec.controller.get("anti_backlash").and_then(|v| v.as_table()).cloned().unwrap_or_else(|| {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), "apdmab".into());
+        t
+    });
+    Ok(Case {
+        statement,
+        nominal: seen,
+        model: load.model,
+        truth: None,
+        inertia_bounds: Some(InertiaBounds { max_abs, inverse_max_abs }),
+        inertia_ratio: [lo, hi],
+        grid: load.grid,
+        reference: load.reference,
+        loads,
+        along: None,
+        initial_error: load.initial_error,
+        initial_error_rate: load.initial_error_rate,
+        how,
+        outside: load.outside,
+        // The motors' inertia is the gear trains': the load's lack of rotor inertia is no warning.
+        warnings: load.warnings.into_iter().filter(|w| !w.starts_with("no rotor inertia")).collect(),
+        anti_backlash: Some(anti_backlash),
+    })
+}
+
+/// The preload target as a share of the torque limit when the anti-backlash strategy states
+/// none (a fixed offset): APDMAB's rated default, `τ_p = 0.1 τ_rat`.
+pub const DEFAULT_PRELOAD_SHARE: f64 = 0.1;
+
+/// The eigenvalues (ascending) of `A⁻¹ B` for SPD `A` and symmetric `B`: those of `L⁻¹ B L⁻ᵀ`,
+/// `A = L Lᵀ` (`None` if `A` is not SPD).
+fn generalized_eigenvalues<const N: usize>(a: &Matrix<f64, N>, b: &Matrix<f64, N>) -> Option<[f64; N]> {
+    let l = ppsmc::linalg::cholesky(a)?;
+    // X = L⁻¹ B (forward substitution per column), then W = L⁻¹ Xᵀ = L⁻¹ B L⁻ᵀ.
+    let solve = |m: &Matrix<f64, N>| -> Matrix<f64, N> {
+        let mut x = [[0.0; N]; N];
+        for c in 0..N {
+            for r in 0..N {
+                let mut v = m[r][c];
+                for k in 0..r {
+                    v -= l[r][k] * x[k][c];
+                }
+                x[r][c] = v / l[r][r];
+            }
+        }
+        x
+    };
+    let x = solve(b);
+    let xt: Matrix<f64, N> = core::array::from_fn(|i| core::array::from_fn(|k| x[k][i]));
+    let w = solve(&xt);
+    let sym: Matrix<f64, N> = core::array::from_fn(|i| core::array::from_fn(|k| 0.5 * (w[i][k] + w[k][i])));
+    Some(ppsmc::linalg::sym_eigenvalues(&sym))
 }

@@ -124,8 +124,8 @@ pub struct Design {
 
 /// Designs the controller of a scenario file from its `[design]` statement (`docs/design.md`).
 ///
-/// Plants: the paper's two-link arm and URDF chains (1–7 joints). Dual-motor joints are
-/// refused naming `plant.kind`.
+/// Plants: the paper's two-link arm, URDF chains (1–7 joints), and dual-motor joints on either
+/// (the same law on both motor groups, the file's anti-backlash strategy; `docs/design.md` §2.1).
 ///
 /// ```
 /// use ppsmc_sim::design::{DesignOptions, design};
@@ -161,11 +161,34 @@ pub fn design(s: &Scenario, opts: &DesignOptions) -> Result<Design, ScenarioErro
                     let c = case::chain::<N>(self.0, spec)?;
                     design_n::<N>(self.0, spec, c, &self.1)
                 }
-                PlantN::DualMotor { .. } => Err(ScenarioError::invalid(
-                    "plant.kind",
-                    "`ppsmc design` covers rigid joints (two_link_arm, urdf); for dual-motor joints design the \
-                     load's controller on a `urdf` or `two_link_arm` file of the load (docs/design.md §6)",
-                )),
+                PlantN::DualMotor { load, .. } => {
+                    let rigid = case::load_scenario(self.0, spec)?;
+                    match load {
+                        Rigid::TwoLinkArm(_) => {
+                            let s2 = self
+                                .0
+                                .spec::<2>()
+                                .ok_or_else(|| ScenarioError::invalid("plant", "expected 2 joints"))?;
+                            let r2 = rigid
+                                .spec::<2>()
+                                .ok_or_else(|| ScenarioError::invalid("plant", "expected 2 joints"))?;
+                            let c = case::dual_motor::<2>(s2, case::two_link(&rigid, r2)?)?;
+                            design_n::<2>(self.0, s2, c, &self.1)
+                        }
+                        #[cfg(feature = "urdf")]
+                        Rigid::Urdf(_) => {
+                            let r = rigid
+                                .spec::<N>()
+                                .ok_or_else(|| ScenarioError::invalid("plant.load", "internal: joint count"))?;
+                            let c = case::dual_motor::<N>(spec, case::chain::<N>(&rigid, r)?)?;
+                            design_n::<N>(self.0, spec, c, &self.1)
+                        }
+                        _ => Err(ScenarioError::invalid(
+                            "plant.load.kind",
+                            "`ppsmc design` covers dual-motor joints on a `two_link_arm` or `urdf` load",
+                        )),
+                    }
+                }
                 _ => Err(ScenarioError::invalid("plant.kind", "`ppsmc design` covers two_link_arm and urdf plants")),
             }
         }
@@ -348,13 +371,28 @@ where
     let funnel_t = table_of(&funnel)?;
     let prescribed_t = table_of(&prescribed)?;
     let mut why = choice.why;
+    // Dual-motor joints: the same law on both motor groups, with the file's anti-backlash strategy.
+    let wrap = |c: Table| match &case.anti_backlash {
+        None => c,
+        Some(ab) => {
+            let mut d = Table::new();
+            d.insert("kind".into(), "dual_motor".into());
+            if let Some(Value::String(k)) = c.get("kind") {
+                d.insert("label".into(), Value::String(k.clone()));
+            }
+            d.insert("primary".into(), Value::Table(c.clone()));
+            d.insert("auxiliary".into(), Value::Table(c));
+            d.insert("anti_backlash".into(), Value::Table(ab.clone()));
+            d
+        }
+    };
     let table = |law: Table| {
         let mut c = Table::new();
         c.insert("kind".into(), "funnel_rd2".into());
         c.insert("model".into(), Value::Table(case.model.clone()));
         c.insert("funnel".into(), Value::Table(funnel_t.clone()));
         c.insert("funnel_rd2".into(), Value::Table(law));
-        c
+        wrap(c)
     };
     // The velocity source: the ESO, unless the nominal run says the measured (or differenced)
     // velocity keeps the funnel where the ESO does not (docs/design.md §3.4).
@@ -386,6 +424,7 @@ where
     ladrc.insert("kind".into(), "ladrc".into());
     ladrc.insert("model".into(), Value::Table(case.model.clone()));
     ladrc.insert("ladrc".into(), value(&choice.ladrc, "controller.ladrc")?);
+    let ladrc = wrap(ladrc);
     let hardened = hardened::table(&case, &rep.derived, &prescribed_t)?;
     if let Some(Value::Table(h)) = hardened.get("ppsmc_hardened") {
         why.push(format!(
@@ -396,6 +435,32 @@ where
                 .collect::<Vec<_>>()
                 .join("; ")
         ));
+    }
+    let hardened = wrap(hardened);
+    if case.anti_backlash.is_some() {
+        // Dual-motor joints: what the anti-backlash strategy achieves with each law, nominal run.
+        for (name, c) in [("designed", &controller), ("ladrc", &ladrc), ("hardened", &hardened)] {
+            let r = s.replacing("controller", Value::Table(c.clone()))?.run()?;
+            let g = |k: &str| -> String {
+                match r.record.extra.get(k).and_then(|v| v.as_array()) {
+                    Some(a) => a
+                        .iter()
+                        .map(|x| x.as_f64().map_or("—".into(), |x| format!("{x:.3}")))
+                        .collect::<Vec<_>>()
+                        .join(" / "),
+                    None => "—".into(),
+                }
+            };
+            why.push(format!(
+                "dual-motor joints, nominal run of `{name}`: flank contact {}, preload mean {} N·m (target {}), \
+                 max |e|/ερ {:.3}{}",
+                g("flank_contact_fraction"),
+                g("preload_mean"),
+                g("preload_target"),
+                r.metrics.max_bound_ratio.iter().copied().fold(0.0, f64::max),
+                if r.metrics.diverged { ", diverged" } else { "" }
+            ));
+        }
     }
     let mut document = s.document().clone();
     document.insert("controller".into(), Value::Table(controller.clone()));

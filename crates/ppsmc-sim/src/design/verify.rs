@@ -47,10 +47,24 @@ pub(crate) fn sweep_document<const N: usize>(
     let mut doc = document.clone();
     doc.remove("design");
     let mut params = Table::new();
-    let mut plant = match doc.get("plant") {
+    // The rigid plant the family is drawn over: `[plant]`, or the load of dual-motor joints.
+    let (rigid, at) = match &spec.plant {
+        PlantN::Rigid(r) => (r, "plant"),
+        PlantN::DualMotor { load, .. } => (load, "plant.load"),
+    };
+    let outer = match doc.get("plant") {
         Some(Value::Table(t)) => t.clone(),
         _ => Table::new(),
     };
+    let mut plant = if at == "plant" {
+        outer.clone()
+    } else {
+        match outer.get("load") {
+            Some(Value::Table(t)) => t.clone(),
+            _ => Table::new(),
+        }
+    };
+    let path = |p: &str| format!("{at}.{p}");
     // Friction: the file's shape scaled to the stated bound (none: Coulomb = stiction), drawn
     // from DRAW_FLOOR of it to it.
     let mut fr = Vec::new();
@@ -88,16 +102,16 @@ pub(crate) fn sweep_document<const N: usize>(
         uniform(
             DRAW_FLOOR,
             1.0,
-            &["plant.friction[*].coulomb", "plant.friction[*].stiction", "plant.friction[*].viscous"],
+            &[&path("friction[*].coulomb"), &path("friction[*].stiction"), &path("friction[*].viscous")],
             true,
         ),
     );
-    match &spec.plant {
-        PlantN::Rigid(Rigid::TwoLinkArm(arm)) => {
+    match rigid {
+        Rigid::TwoLinkArm(arm) => {
             let ie = |s: f64| (1.0 + arm.inertia_error) * s - 1.0;
             params.insert(
                 "inertia_error".into(),
-                uniform(ie(st.inertia_scale[0]), ie(st.inertia_scale[1]), &["plant.inertia_error"], false),
+                uniform(ie(st.inertia_scale[0]), ie(st.inertia_scale[1]), &[&path("inertia_error")], false),
             );
             let mut p = Table::new();
             p.insert("link".into(), Value::Integer(2));
@@ -107,16 +121,18 @@ pub(crate) fn sweep_document<const N: usize>(
         _ => {
             plant.insert("mass_scale".into(), Value::Float(1.0));
             plant.insert("inertia_scale".into(), Value::Float(1.0));
-            params
-                .insert("mass_scale".into(), uniform(st.mass_scale[0], st.mass_scale[1], &["plant.mass_scale"], false));
+            params.insert(
+                "mass_scale".into(),
+                uniform(st.mass_scale[0], st.mass_scale[1], &[&path("mass_scale")], false),
+            );
             params.insert(
                 "inertia_scale".into(),
-                uniform(st.inertia_scale[0], st.inertia_scale[1], &["plant.inertia_scale"], false),
+                uniform(st.inertia_scale[0], st.inertia_scale[1], &[&path("inertia_scale")], false),
             );
             if plant.contains_key("armature") {
                 params.insert(
                     "armature_scale".into(),
-                    uniform(st.armature_scale[0], st.armature_scale[1], &["plant.armature[*]"], true),
+                    uniform(st.armature_scale[0], st.armature_scale[1], &[&path("armature[*]")], true),
                 );
             }
             let mut p = match plant.get("payload") {
@@ -133,14 +149,20 @@ pub(crate) fn sweep_document<const N: usize>(
             plant.insert("payload".into(), Value::Table(p));
         }
     }
-    let lowest = if matches!(spec.plant, PlantN::Rigid(Rigid::TwoLinkArm(_))) { 0.0 } else { 1e-9 };
+    let lowest = if matches!(rigid, Rigid::TwoLinkArm(_)) { 0.0 } else { 1e-9 };
     if st.payload_mass[1] > lowest {
         params.insert(
             "payload".into(),
-            uniform(st.payload_mass[0].max(lowest), st.payload_mass[1], &["plant.payload.mass"], false),
+            uniform(st.payload_mass[0].max(lowest), st.payload_mass[1], &[&path("payload.mass")], false),
         );
     }
-    doc.insert("plant".into(), Value::Table(plant));
+    if at == "plant" {
+        doc.insert("plant".into(), Value::Table(plant));
+    } else {
+        let mut o = outer;
+        o.insert("load".into(), Value::Table(plant));
+        doc.insert("plant".into(), Value::Table(o));
+    }
     // Disturbance: the file's signals scaled to the stated bound per joint; a joint without one
     // gets a sinusoid and a pulse (half the bound each).
     let mut signals = Vec::new();

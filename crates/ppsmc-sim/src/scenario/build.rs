@@ -1309,6 +1309,20 @@ pub(crate) fn nominal_inertia<const N: usize>(spec: &Spec<N>, model: &Table) -> 
 where
     Count<N>: Counted<N>,
 {
-    let m = model_of(Some(model), "controller.model", &Ctl { spec, side: None })?;
+    nominal_inertia_of(spec, model, None)
+}
+
+/// [`nominal_inertia`] of one side of a dual-motor controller (`Some(Side::Primary)`: the model a
+/// primary motor group's controller builds, the load reflected through its gear train).
+#[cfg(feature = "parallel")]
+pub(crate) fn nominal_inertia_of<const N: usize>(
+    spec: &Spec<N>,
+    model: &Table,
+    side: Option<Side>,
+) -> Result<BoxedInertia<N>, ScenarioError>
+where
+    Count<N>: Counted<N>,
+{
+    let m = model_of(Some(model), "controller.model", &Ctl { spec, side })?;
     Ok(crate::feasibility::InertiaFn(Box::new(move |q: &[f64; N]| ppsmc::InertiaModel::<f64, N>::inertia(&m, q))))
 }

@@ -184,3 +184,43 @@ fn the_enforced_funnel_lies_inside_the_prescribed_one_which_scores_the_runs() {
     assert_eq!(d.controller["funnel"].as_table().unwrap(), own);
     assert_eq!(d.document["score"]["funnel"].as_table().unwrap(), pre);
 }
+
+fn twin() -> Scenario {
+    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/dual_motor_twin.toml")).unwrap()
+}
+
+#[test]
+fn dual_motor_joints_get_the_designed_law_on_both_motor_groups() {
+    let d = design(&twin(), &QUICK).unwrap();
+    let c = &d.controller;
+    assert_eq!(c["kind"].as_str(), Some("dual_motor"));
+    assert_eq!(c["primary"], c["auxiliary"]);
+    assert_eq!(c["primary"]["kind"].as_str(), Some("funnel_rd2"));
+    assert_eq!(c["anti_backlash"]["kind"].as_str(), Some("apdmab"), "the file's strategy is kept");
+    assert_eq!(d.ladrc["kind"].as_str(), Some("dual_motor"));
+    assert_eq!(d.hardened["primary"]["kind"].as_str(), Some("ppsmc_hardened"));
+    // A motor group's fastest acceleration is bounded through its own inertia, max|M⁻¹_ij| =
+    // 1/√(J_i J_j): halving every rotor inertia doubles a_max, hence the acceleration limit ½ a_max.
+    let limit = |d: &ppsmc_sim::design::Design| -> Vec<f64> {
+        d.controller["primary"]["funnel_rd2"]["accel_limit"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect()
+    };
+    let gears =
+        toml::Value::try_from(vec![toml::toml! { rotor_inertia = 0.335e-4 }, toml::toml! { rotor_inertia = 0.335e-4 }])
+            .unwrap();
+    let light = twin().with("plant.primary", gears.clone()).unwrap().with("plant.auxiliary", gears).unwrap();
+    let (a, b) = (limit(&d), limit(&design(&light, &QUICK).unwrap()));
+    for j in 0..2 {
+        assert!((b[j] / a[j] - 2.0).abs() < 1e-9, "joint {}: {} → {}", j + 1, a[j], b[j]);
+    }
+    // The nominal run of each law reports the anti-backlash strategy's flank contact and preload.
+    assert_eq!(d.why.iter().filter(|w| w.contains("flank contact")).count(), 3);
+    // The verification runs the dual-motor plant: the designed law keeps the motors' funnel.
+    let v = d.verify(Some(2)).unwrap();
+    assert_eq!(v.controllers[0].diverged, 0);
+    assert_eq!(v.controllers[0].violation_rate, 0.0);
+}
