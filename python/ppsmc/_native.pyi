@@ -132,7 +132,7 @@ class Scenario:
         streamed trace (``[output] trace = "csv"``). Raises ``ScenarioError``."""
     def design(self, *, verify_runs: Optional[int] = None) -> Dict[str, Any]:
         """The controller designed from the file's ``[design]`` statement (``docs/design.md``):
-        ``controller``, ``ladrc``, ``hardened`` (the hardened paper law with its bounds from the
+        ``controller`` (the adopted law, ``adopted``: ``"designed"`` or ``"hardened"``), ``ladrc``, ``hardened`` (the hardened paper law with its bounds from the
         statement), ``funnel``, ``enforced_funnel``, ``keeps``, ``certificate``,
         ``rows``, ``purchases``, ``why``, ``how``, ``warnings``, ``text``, ``scenario`` (this
         scenario with the designed controller) and ``verification`` (``None`` with

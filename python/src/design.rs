@@ -17,16 +17,21 @@ pub(crate) fn design_dict<'py>(
 ) -> PyResult<(Bound<'py, PyDict>, Table)> {
     let (d, v) = py
         .detach(|| {
-            let d = design(s, &DesignOptions::default())?;
+            let mut d = design(s, &DesignOptions::default())?;
             let v = match verify_runs {
                 Some(0) => None,
-                r => Some(d.verify(r)?),
+                r => {
+                    let v = d.verify(r)?;
+                    d.adopt(&v); // as `ppsmc design`: the law the verification confirms
+                    Some(v)
+                }
             };
             Ok::<_, ppsmc_sim::scenario::ScenarioError>((d, v))
         })
         .map_err(scenario_err)?;
     let out = PyDict::new(py);
     out.set_item("controller", convert::table_to_dict(py, &d.controller)?)?;
+    out.set_item("adopted", d.adopted)?;
     out.set_item("ladrc", convert::table_to_dict(py, &d.ladrc)?)?;
     out.set_item("hardened", convert::table_to_dict(py, &d.hardened)?)?;
     out.set_item("funnel", convert::table_to_dict(py, &d.funnel)?)?;

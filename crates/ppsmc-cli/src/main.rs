@@ -84,7 +84,8 @@ enum Command {
                             Writes OUT/designed.toml (the file with the designed [controller]), OUT/hardened.toml (the \
                             hardened paper law with its bounds from the same statement), OUT/verify.toml \
                             (the verification sweep), OUT/design.md (statement, bounds, choices, certificate, \
-                            verification). Exit status: 0 designed and verified (violation rate <= 1 %, no \
+                            verification; the hardened paper law becomes the designed file's controller when only it \
+                            passes the verification). Exit status: 0 designed and verified (violation rate <= 1 %, no \
                             divergence); 1 an error, nothing written; 5 designed, but the verification saw more than \
                             1 % of the runs leave the funnel, or one diverge (files written).")]
     Design {
@@ -198,24 +199,24 @@ const EXIT_UNVERIFIED: u8 = 5;
 
 fn design(file: &Path, out: Option<PathBuf>, runs: Option<usize>) -> Result<u8, String> {
     let s = Scenario::load(file).map_err(|e| e.to_string())?;
-    let d = ppsmc_sim::design::design(&s, &Default::default()).map_err(|e| e.to_string())?;
+    let mut d = ppsmc_sim::design::design(&s, &Default::default()).map_err(|e| e.to_string())?;
     let out = out.unwrap_or_else(|| PathBuf::from("target/design").join(sanitize(s.name())));
-    let designed = d.scenario_toml().map_err(|e| e.to_string())?;
     let sweep = d.sweep_toml().map_err(|e| e.to_string())?;
     let hardened = d.hardened_toml().map_err(|e| e.to_string())?;
-    let mut text = format!("# Design of `{}` ({})\n\n{d}", s.name(), file.display());
-    println!("{d}");
     let mut code = 0;
+    let mut verification = String::new();
     if runs != Some(0) {
         let v = d.verify(runs).map_err(|e| e.to_string())?;
-        let section = format!("\n## Verification ({} runs per controller, seeded)\n\n{v}", v.runs);
-        println!("{section}");
-        text.push_str(&section);
-        let c = &v.controllers[0];
-        if c.violation_rate > 0.01 || c.diverged > 0 || c.refused > 0 || c.panicked > 0 {
+        verification = format!("\n## Verification ({} runs per controller, seeded)\n\n{v}", v.runs);
+        // The law the verification confirms becomes the designed file's controller.
+        let adopted = d.adopt(&v);
+        if v.kept(adopted) != Some(true) {
             code = EXIT_UNVERIFIED;
         }
     }
+    let designed = d.scenario_toml().map_err(|e| e.to_string())?;
+    let text = format!("# Design of `{}` ({})\n\n{d}{verification}", s.name(), file.display());
+    println!("{d}{verification}");
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     for (name, body) in
         [("designed.toml", designed), ("hardened.toml", hardened), ("verify.toml", sweep), ("design.md", text)]
@@ -271,6 +272,10 @@ fn dispatch(c: Command) -> Result<u8, String> {
                 for w in &d.warnings {
                     eprintln!("warning: {w}");
                 }
+            }
+            // One nominal run of the file as written: do its gains keep the funnel, with a margin?
+            for w in ppsmc_sim::scenario::nominal_run_warnings(&s).map_err(|e| e.to_string())? {
+                eprintln!("warning: {w}");
             }
             if feasibility {
                 match design {

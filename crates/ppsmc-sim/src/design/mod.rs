@@ -26,7 +26,7 @@ pub mod rule;
 pub mod statement;
 mod verify;
 
-pub use verify::Verification;
+pub use verify::{ACCEPTED_VIOLATION_RATE, Verification};
 
 use crate::feasibility::{FeasibilityReport, Laws, ObserverBounds, report};
 use crate::scenario::{Count, Counted, PlantN, Rigid, Scenario, ScenarioError, Spec, SpecRefs, Visitor};
@@ -82,8 +82,11 @@ pub struct CertificateRow {
 /// A design: the controller table, the certificate and what it would take to get one.
 #[derive(Clone, Debug)]
 pub struct Design {
-    /// The `[controller]` table of the funnel law.
+    /// The `[controller]` table of the law the design adopts: the funnel law, or the hardened
+    /// paper law once [`Design::adopt`] has seen only it keep the bound in the verification.
     pub controller: Table,
+    /// Which contender `controller` is: `"designed"` (the funnel law) or `"hardened"`.
+    pub adopted: &'static str,
     /// The `[controller]` table of the LADRC designed from the same statement.
     pub ladrc: Table,
     /// The `[controller]` table of the hardened paper law (kind `ppsmc_hardened`) with its plant
@@ -489,6 +492,7 @@ where
         .map(|b| rows_of(&FeasibilityReport { rows: vec![b.clone()], derived: rep.derived.clone() }).pop());
     Ok(Design {
         controller,
+        adopted: "designed",
         ladrc,
         hardened,
         funnel: prescribed_t,
@@ -568,6 +572,37 @@ impl Design {
     /// The verification sweep, as TOML (`ppsmc sweep` runs it).
     pub fn sweep_toml(&self) -> Result<String, ScenarioError> {
         toml::to_string(&self.sweep).map_err(|e| ScenarioError::invalid("design", format!("internal: {e}")))
+    }
+
+    /// Adopts the law the verification confirms (`docs/design.md` §3.6): the funnel law if it
+    /// keeps the bound ([`Verification::kept`]); else the hardened paper law if that one does
+    /// (the designed file then has it as its controller, and `why` says so); else the funnel law
+    /// stays, unconfirmed. Returns the adopted contender's name.
+    ///
+    /// ```
+    /// # use ppsmc_sim::design::{DesignOptions, design};
+    /// # use ppsmc_sim::scenario::Scenario;
+    /// let s = Scenario::from_toml_str("[sim]\nduration = 1.0\n")?;
+    /// let mut d = design(&s, &DesignOptions { search: false })?;
+    /// let v = d.verify(Some(2))?;
+    /// assert_eq!(d.adopt(&v), "designed"); // the funnel law keeps the bound on the paper's arm
+    /// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
+    /// ```
+    pub fn adopt(&mut self, v: &Verification) -> &'static str {
+        let rate = |n: &str| v.controllers.iter().find(|c| c.controller == n).map(|c| c.violation_rate);
+        if v.kept("designed") != Some(false) || v.kept("hardened") != Some(true) {
+            return self.adopted;
+        }
+        self.why.push(format!(
+            "adopted: the hardened paper law. In the verification the funnel law left the funnel in {:.1} % of the runs \
+             (or diverged), the hardened paper law in {:.1} % and diverged in none",
+            100.0 * rate("designed").unwrap_or(f64::NAN),
+            100.0 * rate("hardened").unwrap_or(f64::NAN)
+        ));
+        self.controller = self.hardened.clone();
+        self.document.insert("controller".into(), Value::Table(self.hardened.clone()));
+        self.adopted = "hardened";
+        self.adopted
     }
 
     /// Runs the verification Monte Carlo (`runs`: the statement's unless given): the designed

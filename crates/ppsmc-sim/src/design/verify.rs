@@ -229,6 +229,19 @@ pub(crate) fn sweep_document<const N: usize>(
     Ok(doc)
 }
 
+/// The most runs a verified law may leave the funnel in, as a share (`docs/design.md` §5).
+pub const ACCEPTED_VIOLATION_RATE: f64 = 0.01;
+
+impl Verification {
+    /// Whether contender `name` kept the bound: at most [`ACCEPTED_VIOLATION_RATE`] of its runs
+    /// left the funnel, and none diverged, was refused or panicked (`None`: no such contender).
+    pub fn kept(&self, name: &str) -> Option<bool> {
+        self.controllers.iter().find(|c| c.controller == name).map(|c| {
+            c.violation_rate <= ACCEPTED_VIOLATION_RATE && c.diverged == 0 && c.refused == 0 && c.panicked == 0
+        })
+    }
+}
+
 /// Runs the verification sweep.
 pub(crate) fn run(sweep: &Table, runs: Option<usize>) -> Result<Verification, ScenarioError> {
     let mut doc = sweep.clone();

@@ -91,3 +91,66 @@ pub fn check_file(path: &Path, registry: &Registry, limit: usize) -> Vec<Scenari
     }
     errors
 }
+
+/// The share of the funnel a nominal run may fill before [`nominal_run_warnings`] says the
+/// controller rides its wall: its gains leave no margin for any plant but the nominal one.
+pub const WALL: f64 = 0.99;
+
+/// What one nominal run of the file as written says about its controller's gains on the stated
+/// plant (`ppsmc check` prints it as warnings): that the run diverged (when and why), left the
+/// funnel it is scored against (which joints, how many samples), or rode its wall (`max |e|/ερ ≥`
+/// [`WALL`]). Empty when the run kept a margin. `ppsmc design` derives gains that keep one over
+/// the stated family.
+///
+/// ```
+/// use ppsmc_sim::scenario::{Scenario, nominal_run_warnings};
+///
+/// // The paper's arm and law: the bound is kept with a margin.
+/// let s = Scenario::from_toml_str("[sim]\nduration = 1.0\n")?;
+/// assert!(nominal_run_warnings(&s)?.is_empty());
+/// // A period far too long for the same gains: the run leaves the funnel.
+/// let slow = s.with("sim.ts", 0.02)?;
+/// assert!(!nominal_run_warnings(&slow)?.is_empty());
+/// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
+/// ```
+pub fn nominal_run_warnings(s: &Scenario) -> Result<Vec<String>, ScenarioError> {
+    let r = s.run()?;
+    let mut out = Vec::new();
+    let label = s.label();
+    let hint =
+        "the file as written (its plant, faults and gains); `ppsmc design` derives gains from a [design] statement";
+    if let crate::Outcome::Diverged { t, cause } = &r.outcome {
+        out.push(format!("the nominal run of controller `{label}` stopped at t = {t:.4} s: {cause}; {hint}"));
+    }
+    let left: Vec<String> = r
+        .metrics
+        .bound_violations
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| **n > 0)
+        .map(|(i, n)| format!("joint {} ({n} samples)", i + 1))
+        .collect();
+    if !left.is_empty() {
+        out.push(format!(
+            "the nominal run of controller `{label}` leaves the funnel it is scored against on {}; {hint}",
+            left.join(", ")
+        ));
+    } else if !r.outcome.diverged() {
+        let wall: Vec<String> = r
+            .metrics
+            .max_bound_ratio
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| **x >= WALL)
+            .map(|(i, x)| format!("joint {} ({x:.3})", i + 1))
+            .collect();
+        if !wall.is_empty() {
+            out.push(format!(
+                "the nominal run of controller `{label}` rides the funnel's wall (max |e|/ερ ≥ {WALL}) on {}: \
+                 no margin for a plant other than the nominal one; `ppsmc design` derives gains that keep one",
+                wall.join(", ")
+            ));
+        }
+    }
+    Ok(out)
+}

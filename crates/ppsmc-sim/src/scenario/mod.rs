@@ -42,7 +42,7 @@ mod schema;
 mod spec;
 
 pub use build::{MAX_JOINTS, PlantN, Rigid, Spec, UrdfPlant};
-pub use check::check_file;
+pub use check::{WALL, check_file, nominal_run_warnings};
 pub use error::{Cause, ScenarioError};
 pub use feasibility::feasibility_report;
 pub use joints::{ByCount, Count, Counted, DualVisitor, Family, SpecRef, SpecRefs, TraceRefs, Traces, Visitor};

@@ -154,3 +154,34 @@ fn the_design_derives_the_hardened_bounds_from_the_statement() {
         ["designed", "ladrc", "hardened"]
     );
 }
+
+#[test]
+fn the_design_adopts_the_law_the_verification_confirms() {
+    let mut d = design(&paper(), &DesignOptions { search: false }).unwrap();
+    let v = d.verify(Some(2)).unwrap();
+    let funnel_law = d.controller.clone();
+    // As measured: the funnel law keeps the bound, and stays.
+    assert_eq!(v.kept("designed"), Some(true));
+    assert_eq!(d.clone().adopt(&v), "designed");
+    // Had only the hardened paper law kept it, the designed file would carry that law.
+    let mut only_hardened = v.clone();
+    only_hardened.controllers[0].violation_rate = 0.02;
+    only_hardened.controllers[2].violation_rate = 0.0;
+    only_hardened.controllers[2].diverged = 0;
+    let mut e = d.clone();
+    assert_eq!(e.adopt(&only_hardened), "hardened");
+    assert_eq!(e.controller, e.hardened);
+    assert_eq!(e.document["controller"], toml::Value::Table(e.hardened.clone()));
+    assert!(e.scenario_toml().unwrap().contains("ppsmc_hardened"));
+    assert!(e.why.last().unwrap().contains("2.0 %"));
+    // Neither: the funnel law stays (unconfirmed; `ppsmc design` exits 5).
+    let mut neither = only_hardened.clone();
+    neither.controllers[2].diverged = 1;
+    assert_eq!(d.adopt(&neither), "designed");
+    assert_eq!(d.controller, funnel_law);
+    // One diverged run is not kept, whatever the rate.
+    let mut diverged = v;
+    diverged.controllers[0].diverged = 1;
+    assert_eq!(diverged.kept("designed"), Some(false));
+    assert_eq!(diverged.kept("nobody"), None);
+}

@@ -297,3 +297,23 @@ fn a_chain_of_more_joints_than_compiled_in_is_a_named_error() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn check_warns_when_the_files_gains_leave_no_margin_or_no_funnel() {
+    use ppsmc_sim::scenario::{WALL, nominal_run_warnings};
+    // The paper's law on the UR5 with its Table 2 gains: it keeps the bound only at the wall.
+    let ur5 = scenario("design_ur5.toml").with("sim.duration", 2.0).unwrap();
+    let w = nominal_run_warnings(&ur5).unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("rides the funnel's wall") && w[0].contains("joint 4 ("), "{w:?}");
+    let ratio = ur5.run().unwrap().metrics.max_bound_ratio;
+    assert!(ratio.iter().any(|r| *r >= WALL) && ratio.iter().all(|r| *r < 1.0), "{ratio:?}");
+    // The designed law on the same file keeps a margin: no warning.
+    let d = ppsmc_sim::design::design(&ur5, &ppsmc_sim::design::DesignOptions { search: false }).unwrap();
+    let designed = ur5.replacing("controller", toml::Value::Table(d.controller)).unwrap();
+    assert!(nominal_run_warnings(&designed).unwrap().is_empty());
+    // A torque limit the arm cannot be held with: the run leaves the funnel, and the warning names it.
+    let weak = ur5.with("torque_limit", toml::Value::try_from([5.0; 6]).unwrap()).unwrap();
+    let w = nominal_run_warnings(&weak).unwrap();
+    assert!(w.iter().any(|x| x.contains("leaves the funnel") || x.contains("stopped at t =")), "{w:?}");
+}
