@@ -36,3 +36,16 @@ def test_a_bad_statement_is_a_scenario_error_naming_the_key():
     s = ppsmc.Scenario.load(SCENARIOS / "design_qb_twodof.toml").with_field("design.payload_mass", [1.0, 0.5])
     with pytest.raises(ppsmc.ScenarioError, match="design.payload_mass"):
         s.design(verify_runs=0)
+
+
+def test_dual_motor_joints_are_designed_from_python():
+    s = ppsmc.Scenario.load(SCENARIOS / "dual_motor_twin.toml")
+    d = s.design(verify_runs=2)
+    c = d["controller"]
+    assert c["kind"] == "dual_motor" and c["primary"] == c["auxiliary"]
+    assert c["primary"]["kind"] == "funnel_rd2" and c["anti_backlash"]["kind"] == "apdmab"
+    assert d["adopted"] == "designed"
+    v = {x["controller"]: x for x in d["verification"]}
+    assert v["designed"]["violation_rate"] == 0.0 and v["designed"]["diverged"] == 0
+    # The nominal run of each law reports the anti-backlash strategy's flank contact and preload.
+    assert sum("flank contact" in w for w in d["why"]) == 3

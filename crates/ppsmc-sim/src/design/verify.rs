@@ -264,7 +264,12 @@ impl fmt::Display for Verification {
         writeln!(f, "|---|---|---|---|---|---|---|")?;
         for c in &self.controllers {
             let rmse: Vec<String> = c.rmse.iter().map(|p| p.p50.map_or("—".into(), |x| format!("{x:.4}"))).collect();
-            let dt: Vec<String> = c.torque_rms_delta_p50.iter().map(|x| format!("{x:.3}")).collect();
+            // A median over no completed run is none, not a number.
+            let dt: Vec<String> = c
+                .torque_rms_delta_p50
+                .iter()
+                .map(|x| if x.is_finite() { format!("{x:.3}") } else { "—".into() })
+                .collect();
             writeln!(
                 f,
                 "| {} | {} | {:.4} | {} | {} | {} | {} |",
