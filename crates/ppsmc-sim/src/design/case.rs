@@ -201,9 +201,12 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
             let p = member.two_link_arm().ok_or_else(|| ScenarioError::invalid("plant", "internal: two-link arm"))?;
             for k in 0..=720 {
                 let q = [0.0, -pi + k as f64 * pi / 360.0];
-                let [a, b] = ratio_2x2(&ppsmc::model::InertiaModel::inertia(&nominal, &q), &p.true_inertia(&q));
-                lo = lo.min(a);
-                hi = hi.max(b);
+                if let Some([a, b]) =
+                    generalized_eigenvalues(&ppsmc::model::InertiaModel::inertia(&nominal, &q), &p.true_inertia(&q))
+                {
+                    lo = lo.min(a);
+                    hi = hi.max(b);
+                }
             }
         }
     }
@@ -231,16 +234,6 @@ pub(crate) fn two_link(s: &Scenario, spec: &Spec<2>) -> Result<Case<2>, Scenario
         warnings: Vec::new(),
         anti_backlash: None,
     })
-}
-
-/// The eigenvalues `[λ_lo, λ_hi]` of `M0⁻¹ M` for 2 × 2 SPD matrices (roots of
-/// `det(M − λ M0) = 0`).
-fn ratio_2x2(m0: &Matrix<f64, 2>, m: &Matrix<f64, 2>) -> [f64; 2] {
-    let a = m0[0][0] * m0[1][1] - m0[0][1] * m0[1][0];
-    let b = m[0][0] * m0[1][1] + m[1][1] * m0[0][0] - 2.0 * m[0][1] * m0[0][1];
-    let c = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    let disc = (b * b - 4.0 * a * c).max(0.0).sqrt();
-    [(b - disc) / (2.0 * a), (b + disc) / (2.0 * a)]
 }
 
 /// `[controller.model]`: the plant's own model, with the rotor inertia the plant states.

@@ -563,6 +563,17 @@ impl Design {
     }
 
     /// The file with the hardened paper law as its controller, as TOML.
+    ///
+    /// ```
+    /// # use ppsmc_sim::design::{DesignOptions, design};
+    /// # use ppsmc_sim::scenario::Scenario;
+    /// let s = Scenario::from_toml_str("[sim]\nduration = 1.0\n")?;
+    /// let text = design(&s, &DesignOptions { search: false })?.hardened_toml()?;
+    /// let h = Scenario::from_toml_str(&text)?; // runs as written: its bounds are in the file
+    /// assert_eq!(h.label(), "ppsmc_hardened");
+    /// assert!(!h.run()?.metrics.diverged);
+    /// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
+    /// ```
     pub fn hardened_toml(&self) -> Result<String, ScenarioError> {
         let mut doc = self.document.clone();
         doc.insert("controller".into(), Value::Table(self.hardened.clone()));

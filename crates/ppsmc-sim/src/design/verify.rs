@@ -235,6 +235,18 @@ pub const ACCEPTED_VIOLATION_RATE: f64 = 0.01;
 impl Verification {
     /// Whether contender `name` kept the bound: at most [`ACCEPTED_VIOLATION_RATE`] of its runs
     /// left the funnel, and none diverged, was refused or panicked (`None`: no such contender).
+    ///
+    /// ```
+    /// # use ppsmc_sim::design::{DesignOptions, design};
+    /// # use ppsmc_sim::scenario::Scenario;
+    /// let s = Scenario::from_toml_str("[sim]\nduration = 1.0\n")?;
+    /// let mut v = design(&s, &DesignOptions { search: false })?.verify(Some(2))?;
+    /// assert_eq!(v.kept("designed"), Some(true));
+    /// v.controllers[0].diverged = 1; // one diverged run is enough to fail
+    /// assert_eq!(v.kept("designed"), Some(false));
+    /// assert_eq!(v.kept("no such contender"), None);
+    /// # Ok::<(), ppsmc_sim::scenario::ScenarioError>(())
+    /// ```
     pub fn kept(&self, name: &str) -> Option<bool> {
         self.controllers.iter().find(|c| c.controller == name).map(|c| {
             c.violation_rate <= ACCEPTED_VIOLATION_RATE && c.diverged == 0 && c.refused == 0 && c.panicked == 0
