@@ -224,3 +224,43 @@ fn dual_motor_joints_get_the_designed_law_on_both_motor_groups() {
     assert_eq!(v.controllers[0].diverged, 0);
     assert_eq!(v.controllers[0].violation_rate, 0.0);
 }
+
+#[test]
+fn the_designed_law_keeps_the_twins_flanks_in_contact_where_the_papers_law_lost_them() {
+    // Two cells of the twin's robustness grid where the paper's law fails the acceptance
+    // (docs/dual_motor.md §5: 5 ms @ 25 rad/s, 15 ms @ 20 rad/s), on the vertical and the
+    // horizontal arm: the designed law keeps ≥ 99 % flank contact and the preload within 10 %.
+    let d = design(&twin(), &QUICK).unwrap();
+    let designed = twin().replacing("controller", toml::Value::Table(d.controller)).unwrap();
+    for (filter, omega_a) in [(0.005, 25.0), (0.015, 20.0)] {
+        for gravity in [true, false] {
+            let s = designed
+                .with("controller.anti_backlash.rated", toml::toml! { omega_a = omega_a leak_ratio = 0.1 })
+                .unwrap()
+                .with(
+                    "controller.anti_backlash.direction",
+                    toml::toml! { net_torque = { filter = filter, band = 0.2 } },
+                )
+                .unwrap()
+                .with("plant.load.gravity", gravity)
+                .unwrap();
+            let r = s.run().unwrap();
+            let get = |k: &str| -> Vec<f64> {
+                r.record.extra[k].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+            };
+            let (contact, preload, target) =
+                (get("flank_contact_fraction"), get("preload_mean"), get("preload_target"));
+            let cell = format!("{} ms @ {omega_a}, gravity {gravity}", filter * 1e3);
+            assert!(!r.metrics.diverged && r.metrics.bound_violations.iter().all(|v| *v == 0), "{cell}");
+            for j in 0..2 {
+                assert!(contact[j] >= 0.99, "{cell}: joint {} contact {}", j + 1, contact[j]);
+                assert!(
+                    (preload[j] - target[j]).abs() <= 0.1 * target[j],
+                    "{cell}: joint {} preload {}",
+                    j + 1,
+                    preload[j]
+                );
+            }
+        }
+    }
+}
