@@ -485,15 +485,13 @@ where
         "dual-motor joints: the other group's torque through the load: the preload target τ_p = {preload:?} N·m \
          as a disturbance and a step; the motor damping {damping:?} N·m·s/rad as viscous friction"
     ));
-    let mut statement = load.statement;
-    statement.velocity = loads.velocity_max;
     let anti_backlash = spec.controller.get("anti_backlash").and_then(|v| v.as_table()).cloned().unwrap_or_else(|| {
         let mut t = toml::Table::new();
         t.insert("kind".into(), "apdmab".into());
         t
     });
     Ok(Case {
-        statement,
+        statement: load.statement,
         nominal: seen,
         model: load.model,
         truth: None,
@@ -540,4 +538,28 @@ fn generalized_eigenvalues<const N: usize>(a: &Matrix<f64, N>, b: &Matrix<f64, N
     let w = solve(&xt);
     let sym: Matrix<f64, N> = core::array::from_fn(|i| core::array::from_fn(|k| 0.5 * (w[i][k] + w[k][i])));
     Some(ppsmc::linalg::sym_eigenvalues(&sym))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::generalized_eigenvalues;
+
+    #[test]
+    fn generalized_eigenvalues_are_the_roots_of_det_b_minus_lambda_a() {
+        // Diagonal: A⁻¹B = diag(1, 2).
+        let e = generalized_eigenvalues(&[[2.0, 0.0], [0.0, 4.0]], &[[2.0, 0.0], [0.0, 8.0]]).unwrap();
+        assert!((e[0] - 1.0).abs() < 1e-12 && (e[1] - 2.0).abs() < 1e-12, "{e:?}");
+        // Coupled: the roots of det(B − λA) = det(A) λ² − (b00 a11 + b11 a00 − 2 b01 a01) λ + det(B).
+        let (a, b) = ([[2.0, 1.0], [1.0, 3.0]], [[4.0, 1.0], [1.0, 2.0]]);
+        let e = generalized_eigenvalues(&a, &b).unwrap();
+        let (da, db) = (a[0][0] * a[1][1] - a[0][1] * a[1][0], b[0][0] * b[1][1] - b[0][1] * b[1][0]);
+        let m = b[0][0] * a[1][1] + b[1][1] * a[0][0] - 2.0 * b[0][1] * a[0][1];
+        let disc = (m * m - 4.0 * da * db).sqrt();
+        let roots = [(m - disc) / (2.0 * da), (m + disc) / (2.0 * da)];
+        for k in 0..2 {
+            assert!((e[k] - roots[k]).abs() < 1e-12, "{e:?} vs {roots:?}");
+        }
+        // Not SPD: none.
+        assert!(generalized_eigenvalues(&[[1.0, 2.0], [2.0, 1.0]], &b).is_none());
+    }
 }

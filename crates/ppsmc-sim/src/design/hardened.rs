@@ -103,3 +103,88 @@ pub(crate) fn table<const N: usize>(
     c.insert("ppsmc_hardened".into(), Value::Table(h));
     Ok(c)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::case::InertiaBox;
+    use crate::design::statement::Statement;
+    use crate::feasibility::{ConfigGrid, InertiaFn, LoadBounds, ReferenceBounds};
+    use crate::plant::friction::StribeckFriction;
+
+    /// A case whose every input is chosen by hand: `M0(q) = [[3 + cos q₁, 0], [0, 1]]`, evaluated at
+    /// `q₁ = π/2` only (there `|∂M0₀₀/∂q₁| = 1`).
+    fn case() -> Case<2> {
+        let mut st = Statement::conservative([50.0, 50.0], 1e-3);
+        st.velocity = [2.0, 4.0];
+        st.coulomb = [1.0, 0.5];
+        st.viscous = [0.3, 0.2];
+        st.disturbance = [4.0, 2.0];
+        let nominal: InertiaBox<2> = InertiaFn(Box::new(|q: &[f64; 2]| [[3.0 + q[0].cos(), 0.0], [0.0, 1.0]]));
+        let z = [0.0; 2];
+        Case {
+            statement: st,
+            nominal,
+            model: toml::Table::new(),
+            truth: None,
+            inertia_bounds: None,
+            inertia_ratio: [0.8, 1.5],
+            grid: ConfigGrid(vec![[core::f64::consts::FRAC_PI_2, 0.0]]),
+            reference: ReferenceBounds { velocity: z, acceleration: [10.0, 20.0], jerk: z },
+            loads: LoadBounds {
+                velocity_max: [2.0, 4.0],
+                gravity: [10.0, 5.0],
+                coriolis: [3.0, 1.0],
+                friction: [StribeckFriction::none(); 2],
+                disturbance: z,
+                disturbance_step: z,
+            },
+            along: None,
+            initial_error: z,
+            initial_error_rate: z,
+            how: Vec::new(),
+            outside: Vec::new(),
+            warnings: Vec::new(),
+            anti_backlash: None,
+        }
+    }
+
+    #[test]
+    fn every_term_of_the_stated_bounds_is_the_documented_one() {
+        let b = plant_bounds(&case());
+        let close = |a: f64, e: f64| (a - e).abs() <= 1e-6 * (1.0 + e.abs());
+        assert_eq!(b.v_max, [2.0, 4.0]);
+        assert_eq!(b.inertia_ratio, [0.8, 1.5]);
+        // n̄ = Ḡ + C̄ + F_c + F_v v + d̄
+        assert!(close(b.lumped_torque[0], 10.0 + 3.0 + 1.0 + 0.3 * 2.0 + 4.0), "{:?}", b.lumped_torque);
+        assert!(close(b.lumped_torque[1], 5.0 + 1.0 + 0.5 + 0.2 * 4.0 + 2.0), "{:?}", b.lumped_torque);
+        // ṅ0 = (Ḡ + C̄) Σ v + ω_d d̄, Σ v = 6
+        assert!(
+            close(b.lumped_torque_rate[0], 13.0 * 6.0 + DISTURBANCE_RATE_OMEGA * 4.0),
+            "{:?}",
+            b.lumped_torque_rate
+        );
+        assert!(close(b.lumped_torque_rate[1], 6.0 * 6.0 + DISTURBANCE_RATE_OMEGA * 2.0), "{:?}", b.lumped_torque_rate);
+        // s = F_v + 2 C̄ / min v, min v = 2
+        assert!(close(b.lumped_torque_slope[0], 0.3 + 2.0 * 3.0 / 2.0), "{:?}", b.lumped_torque_slope);
+        assert!(close(b.lumped_torque_slope[1], 0.2 + 2.0 * 1.0 / 2.0), "{:?}", b.lumped_torque_slope);
+        // ε_Ṁ = κ_M · max row sum of D: κ_M = max(0.2, 0.5), D₀₀ = |sin q₁| v₁ = 2 at q₁ = π/2
+        assert!(close(b.inertia_rate_error, 0.5 * 2.0), "{}", b.inertia_rate_error);
+    }
+
+    #[test]
+    fn the_regime_is_the_references_acceleration_plus_the_funnels_demand() {
+        let c = case();
+        let mut derived = crate::feasibility::report(&c.inputs(
+            ppsmc::Drive { ts: 1e-3, torque_limit: [50.0; 2] },
+            ppsmc::PpfParams::default(),
+            crate::feasibility::ObserverBounds { error: [0.0; 2], rate: None, bandwidth: None },
+        ))
+        .derived;
+        derived.demand = [1.0, 2.0];
+        let t = table(&c, &derived, &toml::Table::new()).unwrap();
+        let accel = &t["ppsmc_hardened"]["regime"]["operational"]["accel"];
+        assert_eq!(accel.as_array().unwrap().iter().map(|v| v.as_float().unwrap()).collect::<Vec<_>>(), [11.0, 22.0]);
+        assert_eq!(t["ppsmc_hardened"]["input_delay"].as_integer(), Some(c.statement.sensors.delay as i64));
+    }
+}

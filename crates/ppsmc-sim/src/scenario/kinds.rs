@@ -245,7 +245,7 @@ struct HardenedSpec<const N: usize> {
     resolution: [f64; N],
     #[serde(default = "zeros", with = "ppsmc::serde_arrays")]
     noise_std: [f64; N],
-    #[serde(default = "yes")]
+    #[serde(default = "super::spec::yes")]
     start_at_bound: bool,
     #[serde(default)]
     input_delay: u8,
@@ -262,9 +262,6 @@ fn saturated<const N: usize>() -> ppsmc::robust::Regime<f64, N> {
 }
 fn zeros<const N: usize>() -> [f64; N] {
     [0.0; N]
-}
-fn yes() -> bool {
-    true
 }
 fn minus_pi<const N: usize>() -> [f64; N] {
     [-core::f64::consts::PI; N]

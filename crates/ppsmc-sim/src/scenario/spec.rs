@@ -251,7 +251,8 @@ fn smoothing() -> f64 {
     0.01
 }
 
-fn yes() -> bool {
+/// `true`: a serde default (`#[serde(default = "yes")]`).
+pub(crate) fn yes() -> bool {
     true
 }
 
